@@ -1,0 +1,6 @@
+add_subdirectory(geometry)
+add_subdirectory(skeleton)
+add_subdirectory(codec)
+if(POSETRANSFER_WITH_TORCH)
+  add_subdirectory(kinematics)
+endif()

@@ -1,0 +1,311 @@
+#include "pipeline/codec/draco_codec.h"
+
+#include <exception>
+#include <memory>
+#include <set>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "draco/attributes/geometry_attribute.h"
+#include "draco/attributes/point_attribute.h"
+#include "draco/compression/config/compression_shared.h"
+#include "draco/compression/decode.h"
+#include "draco/compression/expert_encode.h"
+#include "draco/core/decoder_buffer.h"
+#include "draco/core/encoder_buffer.h"
+#include "draco/mesh/mesh.h"
+#include "draco/metadata/geometry_metadata.h"
+#include "pipeline/common/status_macros.h"
+
+namespace posetransfer::pipeline {
+namespace {
+
+constexpr char kNameEntry[] = "name";
+constexpr int kMaxAttributeComponents = 127;  // Draco stores the count in an int8.
+
+absl::Status CheckAttributes(const Mesh& mesh, const std::vector<VertexAttribute>& attributes) {
+  std::set<std::string> names;
+  for (const VertexAttribute& a : attributes) {
+    if (a.name.empty() || a.name == kOriginalIndexAttribute || !names.insert(a.name).second) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("attribute name '", a.name, "' is empty, reserved or repeated"));
+    }
+    if (a.values.rows() != mesh.num_vertices() || a.values.cols() < 1 ||
+        a.values.cols() > kMaxAttributeComponents) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "attribute '", a.name, "' is ", a.values.rows(), " x ", a.values.cols(),
+          "; it needs one row per vertex (", mesh.num_vertices(), ") and 1 to ",
+          kMaxAttributeComponents, " columns"));
+    }
+    if (!a.values.allFinite()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("attribute '", a.name, "' has non-finite values"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// Adds a per-point attribute with identity mapping, tagged with metadata name `name`
+// (none when empty). `values` holds #points x components entries of type T.
+template <typename T>
+int AddPointAttribute(draco::Mesh* mesh, draco::GeometryAttribute::Type type,
+                      draco::DataType data_type, int components, const T* values,
+                      const std::string& name) {
+  draco::GeometryAttribute attribute;
+  attribute.Init(type, nullptr, static_cast<int8_t>(components), data_type,
+                 /*normalized=*/false, sizeof(T) * components, /*byte_offset=*/0);
+  const int id = mesh->AddAttribute(attribute, /*identity_mapping=*/true, mesh->num_points());
+  draco::PointAttribute* added = mesh->attribute(id);
+  for (uint32_t p = 0; p < mesh->num_points(); ++p) {
+    added->SetAttributeValue(draco::AttributeValueIndex(p), values + size_t{p} * components);
+  }
+  if (!name.empty()) {
+    auto metadata = std::make_unique<draco::AttributeMetadata>();
+    metadata->AddEntryString(kNameEntry, name);
+    mesh->AddAttributeMetadata(id, std::move(metadata));
+  }
+  return id;
+}
+
+// True when every vertex is a corner of some non-degenerate face: edgebreaker drops the
+// others, so meshes with such vertices are written sequentially.
+bool AllVerticesOnFaces(const Mesh& mesh) {
+  std::vector<bool> used(static_cast<size_t>(mesh.num_vertices()), false);
+  for (int64_t f = 0; f < mesh.num_faces(); ++f) {
+    const int32_t a = mesh.F(f, 0), b = mesh.F(f, 1), c = mesh.F(f, 2);
+    if (a == b || b == c || a == c) continue;
+    used[a] = used[b] = used[c] = true;
+  }
+  for (bool u : used) {
+    if (!u) return false;
+  }
+  return true;
+}
+
+std::string AttributeName(const draco::Mesh& mesh, const draco::PointAttribute& attribute) {
+  const draco::GeometryMetadata* metadata = mesh.GetMetadata();
+  if (metadata == nullptr) return "";
+  const draco::AttributeMetadata* entry =
+      metadata->GetAttributeMetadataByUniqueId(attribute.unique_id());
+  std::string name;
+  if (entry == nullptr || !entry->GetEntryString(kNameEntry, &name)) return "";
+  return name;
+}
+
+absl::StatusOr<AttributedMesh> ToAttributedMesh(const draco::Mesh& dm,
+                                                const DracoDecodeOptions& options) {
+  const int64_t num_points = dm.num_points();
+  const int64_t num_faces = dm.num_faces();
+  if (num_points > options.limits.max_vertices) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "mesh has ", num_points, " vertices; at most ", options.limits.max_vertices,
+        " are accepted"));
+  }
+  if (num_faces > options.limits.max_faces) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "mesh has ", num_faces, " faces; at most ", options.limits.max_faces,
+        " are accepted"));
+  }
+  const draco::PointAttribute* position =
+      dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+  if (position == nullptr || position->num_components() != 3) {
+    return absl::InvalidArgumentError("Draco mesh has no 3-component position attribute");
+  }
+
+  // Where each decoded point goes: its original index when recorded, else itself.
+  std::vector<int64_t> target(static_cast<size_t>(num_points));
+  int64_t num_vertices = num_points;
+  const draco::PointAttribute* original = nullptr;
+  for (int i = 0; i < dm.num_attributes(); ++i) {
+    const draco::PointAttribute* a = dm.attribute(i);
+    if (a->attribute_type() == draco::GeometryAttribute::GENERIC &&
+        AttributeName(dm, *a) == kOriginalIndexAttribute) {
+      original = a;
+    }
+  }
+  if (original != nullptr) {
+    if (original->num_components() != 1) {
+      return absl::InvalidArgumentError("Draco original-index attribute must be scalar");
+    }
+    num_vertices = 0;
+    for (int64_t p = 0; p < num_points; ++p) {
+      uint32_t index = 0;
+      if (!original->ConvertValue<uint32_t>(
+              original->mapped_index(draco::PointIndex(static_cast<uint32_t>(p))), 1,
+              &index) ||
+          index >= static_cast<uint64_t>(num_points)) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "Draco original-index attribute of point ", p, " is out of range"));
+      }
+      target[p] = index;
+      num_vertices = std::max<int64_t>(num_vertices, int64_t{index} + 1);
+    }
+  } else {
+    for (int64_t p = 0; p < num_points; ++p) target[p] = p;
+  }
+
+  AttributedMesh out;
+  out.mesh.V.resize(num_vertices, 3);
+  std::vector<bool> seen(static_cast<size_t>(num_vertices), false);
+  for (int64_t p = 0; p < num_points; ++p) {
+    float xyz[3];
+    if (!position->ConvertValue<float>(
+            position->mapped_index(draco::PointIndex(static_cast<uint32_t>(p))), 3, xyz)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("Draco position of point ", p, " cannot be read"));
+    }
+    out.mesh.V.row(target[p]) << xyz[0], xyz[1], xyz[2];
+    seen[target[p]] = true;
+  }
+  for (int64_t v = 0; v < num_vertices; ++v) {
+    if (!seen[v]) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("Draco mesh lacks original vertex ", v));
+    }
+  }
+  out.mesh.F.resize(num_faces, 3);
+  for (int64_t f = 0; f < num_faces; ++f) {
+    const draco::Mesh::Face& face = dm.face(draco::FaceIndex(static_cast<uint32_t>(f)));
+    for (int c = 0; c < 3; ++c) {
+      const uint32_t p = face[c].value();
+      if (p >= static_cast<uint64_t>(num_points)) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "face ", f, " refers to point ", p, " but the mesh has ", num_points));
+      }
+      out.mesh.F(f, c) = static_cast<int32_t>(target[p]);
+    }
+  }
+  PT_RETURN_IF_ERROR(out.mesh.Validate(options.limits));
+
+  for (int i = 0; i < dm.num_attributes(); ++i) {
+    const draco::PointAttribute* a = dm.attribute(i);
+    if (a == original || a->attribute_type() != draco::GeometryAttribute::GENERIC) continue;
+    std::string name = AttributeName(dm, *a);
+    if (name.empty()) continue;
+    const int components = a->num_components();
+    if (components < 1) continue;
+    VertexAttribute attribute{std::move(name), AttributeValues(num_vertices, components)};
+    for (int64_t p = 0; p < num_points; ++p) {
+      if (!a->ConvertValue<float>(a->mapped_index(draco::PointIndex(static_cast<uint32_t>(p))),
+                                  static_cast<int8_t>(components),
+                                  attribute.values.row(target[p]).data())) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "Draco attribute '", attribute.name, "' of point ", p, " cannot be read"));
+      }
+    }
+    if (!attribute.values.allFinite()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("Draco attribute '", attribute.name, "' has non-finite values"));
+    }
+    out.attributes.push_back(std::move(attribute));
+  }
+  return out;
+}
+
+}  // namespace
+
+absl::Status DracoEncodeOptions::Validate() const {
+  if (position_bits < 0 || position_bits > 30) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("position_bits is ", position_bits, "; use 0 (lossless) or 1..30"));
+  }
+  if (attribute_bits < 0 || attribute_bits > 30) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("attribute_bits is ", attribute_bits, "; use 0 (lossless) or 1..30"));
+  }
+  if (speed < 0 || speed > 10) {
+    return absl::InvalidArgumentError(absl::StrCat("speed is ", speed, "; use 0..10"));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::string> EncodeDraco(const Mesh& mesh,
+                                        const std::vector<VertexAttribute>& attributes,
+                                        const DracoEncodeOptions& options) {
+  PT_RETURN_IF_ERROR(options.Validate());
+  PT_RETURN_IF_ERROR(mesh.Validate(MeshLimits{.max_vertices = int64_t{1} << 31,
+                                              .max_faces = int64_t{1} << 31,
+                                              .require_faces = true}));
+  PT_RETURN_IF_ERROR(CheckAttributes(mesh, attributes));
+
+  draco::Mesh dm;
+  dm.set_num_points(static_cast<uint32_t>(mesh.num_vertices()));
+  dm.SetNumFaces(static_cast<size_t>(mesh.num_faces()));
+  for (int64_t f = 0; f < mesh.num_faces(); ++f) {
+    dm.SetFace(draco::FaceIndex(static_cast<uint32_t>(f)),
+               {draco::PointIndex(static_cast<uint32_t>(mesh.F(f, 0))),
+                draco::PointIndex(static_cast<uint32_t>(mesh.F(f, 1))),
+                draco::PointIndex(static_cast<uint32_t>(mesh.F(f, 2)))});
+  }
+  const int position_id =
+      AddPointAttribute(&dm, draco::GeometryAttribute::POSITION, draco::DT_FLOAT32, 3,
+                        mesh.V.data(), /*name=*/"");
+  std::vector<int> attribute_ids;
+  for (const VertexAttribute& a : attributes) {
+    attribute_ids.push_back(AddPointAttribute(&dm, draco::GeometryAttribute::GENERIC,
+                                              draco::DT_FLOAT32,
+                                              static_cast<int>(a.values.cols()),
+                                              a.values.data(), a.name));
+  }
+  const bool edgebreaker =
+      options.method == DracoMethod::kEdgebreaker && AllVerticesOnFaces(mesh);
+  if (edgebreaker) {
+    std::vector<uint32_t> index(static_cast<size_t>(mesh.num_vertices()));
+    for (size_t i = 0; i < index.size(); ++i) index[i] = static_cast<uint32_t>(i);
+    AddPointAttribute(&dm, draco::GeometryAttribute::GENERIC, draco::DT_UINT32, 1,
+                      index.data(), kOriginalIndexAttribute);
+  }
+
+  draco::ExpertEncoder encoder(dm);
+  encoder.SetEncodingMethod(edgebreaker ? draco::MESH_EDGEBREAKER_ENCODING
+                                        : draco::MESH_SEQUENTIAL_ENCODING);
+  encoder.SetSpeedOptions(options.speed, options.speed);
+  if (options.position_bits > 0) {
+    encoder.SetAttributeQuantization(position_id, options.position_bits);
+  }
+  if (options.attribute_bits > 0) {
+    for (int id : attribute_ids) encoder.SetAttributeQuantization(id, options.attribute_bits);
+  }
+  draco::EncoderBuffer buffer;
+  const draco::Status status = encoder.EncodeToBuffer(&buffer);
+  if (!status.ok()) {
+    return absl::InternalError(absl::StrCat("Draco encoding failed: ", status.error_msg()));
+  }
+  return std::string(buffer.data(), buffer.size());
+}
+
+absl::StatusOr<AttributedMesh> DecodeDraco(absl::string_view bytes,
+                                           const DracoDecodeOptions& options) {
+  if (bytes.empty()) return absl::InvalidArgumentError("Draco input is empty");
+  if (static_cast<int64_t>(bytes.size()) > options.max_bytes) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "Draco input is ", bytes.size(), " bytes; at most ", options.max_bytes,
+        " are accepted"));
+  }
+  try {
+    draco::DecoderBuffer buffer;
+    buffer.Init(bytes.data(), bytes.size());
+    auto type = draco::Decoder::GetEncodedGeometryType(&buffer);
+    if (!type.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("not a Draco bitstream: ", type.status().error_msg()));
+    }
+    if (type.value() != draco::TRIANGULAR_MESH) {
+      return absl::InvalidArgumentError(
+          "Draco input is a point cloud; a triangle mesh is needed");
+    }
+    draco::Decoder decoder;
+    auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
+    if (!decoded.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("corrupt Draco mesh: ", decoded.status().error_msg()));
+    }
+    return ToAttributedMesh(*decoded.value(), options);
+  } catch (const std::bad_alloc&) {
+    return absl::InvalidArgumentError("corrupt Draco mesh: declared sizes are implausible");
+  } catch (const std::exception& e) {
+    return absl::InvalidArgumentError(absl::StrCat("corrupt Draco mesh: ", e.what()));
+  }
+}
+
+}  // namespace posetransfer::pipeline

@@ -1,0 +1,8 @@
+add_library(posetransfer_kinematics
+  forward_kinematics.cc
+  inverse_kinematics.cc
+  linear_blend_skinning.cc
+  rotation.cc
+  tree_levels.cc)
+target_include_directories(posetransfer_kinematics PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(posetransfer_kinematics PUBLIC posetransfer_skeleton torch)

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package posetransfer needs to build, test and run.
+# Idempotent: when everything is already present it prints nothing and exits 0.
+set -euo pipefail
+
+packages=(
+  # toolchain
+  cmake ninja-build pkg-config g++ ccache mold clang libclang-rt-14-dev
+  # LibTorch (CPU) with a fast BLAS and the Gloo backend for data-parallel training
+  libtorch-dev libopenblas0-openmp libgloo-dev
+  # gRPC + Protobuf + Abseil
+  libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler libabsl-dev
+  # geometry and mesh codec
+  libeigen3-dev libdraco-dev draco
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+((${#missing[@]} == 0)) && exit 0
+
+if [[ $(id -u) -ne 0 ]]; then
+  echo "install-deps: missing packages (${missing[*]}); run this script as root." >&2
+  exit 1
+fi
+echo "install-deps: installing ${#missing[@]} package(s): ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "install-deps: done"

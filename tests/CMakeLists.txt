@@ -1,0 +1,54 @@
+add_library(posetransfer_testing STATIC testing/test_meshes.cc)
+target_include_directories(posetransfer_testing PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(posetransfer_testing PRIVATE
+  POSETRANSFER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(posetransfer_testing
+  PUBLIC posetransfer_geometry GTest::gmock absl::status absl::statusor)
+
+# One binary per pipeline module keeps start-up (torch loads ~290 libraries) rare.
+function(posetransfer_add_test name)
+  cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} posetransfer_testing GTest::gmock_main)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "${ARG_LABEL}")
+endfunction()
+
+posetransfer_add_test(geometry_test LABEL notorch
+  SOURCES
+    pipeline/geometry/canonical_frame_test.cc
+    pipeline/geometry/kd_tree_test.cc
+    pipeline/geometry/mesh_test.cc
+    pipeline/geometry/pose_metrics_test.cc
+    pipeline/geometry/unique_edges_test.cc
+  LIBS posetransfer_geometry posetransfer_codec)
+
+posetransfer_add_test(skeleton_test LABEL notorch
+  SOURCES pipeline/skeleton/kinematic_tree_test.cc
+  LIBS posetransfer_skeleton)
+
+posetransfer_add_test(codec_test LABEL notorch
+  SOURCES
+    pipeline/codec/draco_codec_test.cc
+    pipeline/codec/draco_fuzz_test.cc
+    pipeline/codec/mesh_file_test.cc
+    pipeline/codec/obj_io_test.cc
+    pipeline/codec/ply_io_test.cc
+  LIBS posetransfer_codec)
+
+if(POSETRANSFER_WITH_TORCH)
+  add_library(posetransfer_testing_torch STATIC testing/random_poses.cc)
+  target_link_libraries(posetransfer_testing_torch PUBLIC posetransfer_kinematics)
+  posetransfer_add_test(kinematics_test LABEL torch
+    SOURCES
+      pipeline/kinematics/inverse_kinematics_test.cc
+      pipeline/kinematics/linear_blend_skinning_test.cc
+      pipeline/kinematics/rotation_test.cc
+    LIBS posetransfer_kinematics posetransfer_testing_torch)
+endif()
+
+if(POSETRANSFER_FUZZ)
+  add_executable(draco_decode_fuzzer fuzz/draco_decode_fuzzer.cc)
+  target_compile_options(draco_decode_fuzzer PRIVATE -fsanitize=fuzzer)
+  target_link_options(draco_decode_fuzzer PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(draco_decode_fuzzer PRIVATE posetransfer_codec)
+endif()
