@@ -51,4 +51,13 @@ if(POSETRANSFER_FUZZ)
   target_compile_options(draco_decode_fuzzer PRIVATE -fsanitize=fuzzer)
   target_link_options(draco_decode_fuzzer PRIVATE -fsanitize=fuzzer)
   target_link_libraries(draco_decode_fuzzer PRIVATE posetransfer_codec)
+  # A bounded, seeded run from the committed seeds; new inputs go to a scratch corpus in
+  # the build tree, crashes to fuzz-artifacts/.
+  set(_scratch "${CMAKE_CURRENT_BINARY_DIR}/fuzz-corpus")
+  file(MAKE_DIRECTORY "${_scratch}" "${CMAKE_CURRENT_BINARY_DIR}/fuzz-artifacts")
+  add_test(NAME draco_decode_fuzz
+    COMMAND draco_decode_fuzzer -seed=1 -max_total_time=30 -rss_limit_mb=2048
+            -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/fuzz-artifacts/
+            "${_scratch}" "${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/draco_decode")
+  set_tests_properties(draco_decode_fuzz PROPERTIES LABELS "notorch;fuzz")
 endif()

@@ -82,6 +82,31 @@ bool AllVerticesOnFaces(const Mesh& mesh) {
   return true;
 }
 
+// Reads point `p` of `attribute` as `components` values of type T, refusing what a
+// corrupt bitstream can declare: value types other than plain numbers (Draco's bool
+// conversion reads arbitrary bytes as bool), mapped indices past the value count, and
+// value buffers shorter than the declared layout.
+template <typename T>
+bool ReadPointValue(const draco::PointAttribute& attribute, int64_t p, int components, T* out) {
+  switch (attribute.data_type()) {
+    case draco::DT_INT8: case draco::DT_UINT8: case draco::DT_INT16: case draco::DT_UINT16:
+    case draco::DT_INT32: case draco::DT_UINT32: case draco::DT_FLOAT32:
+    case draco::DT_FLOAT64:
+      break;
+    default:
+      return false;
+  }
+  if (components < 1 || attribute.num_components() != components) return false;
+  const draco::AttributeValueIndex index =
+      attribute.mapped_index(draco::PointIndex(static_cast<uint32_t>(p)));
+  if (index.value() >= attribute.size() || attribute.buffer() == nullptr) return false;
+  const uint64_t end = static_cast<uint64_t>(attribute.byte_offset()) +
+                       uint64_t{index.value()} * attribute.byte_stride() +
+                       uint64_t(components) * draco::DataTypeLength(attribute.data_type());
+  if (end > attribute.buffer()->data_size()) return false;
+  return attribute.ConvertValue<T>(index, static_cast<int8_t>(components), out);
+}
+
 std::string AttributeName(const draco::Mesh& mesh, const draco::PointAttribute& attribute) {
   const draco::GeometryMetadata* metadata = mesh.GetMetadata();
   if (metadata == nullptr) return "";
@@ -96,16 +121,7 @@ absl::StatusOr<AttributedMesh> ToAttributedMesh(const draco::Mesh& dm,
                                                 const DracoDecodeOptions& options) {
   const int64_t num_points = dm.num_points();
   const int64_t num_faces = dm.num_faces();
-  if (num_points > options.limits.max_vertices) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "mesh has ", num_points, " vertices; at most ", options.limits.max_vertices,
-        " are accepted"));
-  }
-  if (num_faces > options.limits.max_faces) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "mesh has ", num_faces, " faces; at most ", options.limits.max_faces,
-        " are accepted"));
-  }
+  PT_RETURN_IF_ERROR(CheckMeshSize(num_points, num_faces, options.limits));
   const draco::PointAttribute* position =
       dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
   if (position == nullptr || position->num_components() != 3) {
@@ -124,15 +140,10 @@ absl::StatusOr<AttributedMesh> ToAttributedMesh(const draco::Mesh& dm,
     }
   }
   if (original != nullptr) {
-    if (original->num_components() != 1) {
-      return absl::InvalidArgumentError("Draco original-index attribute must be scalar");
-    }
     num_vertices = 0;
     for (int64_t p = 0; p < num_points; ++p) {
       uint32_t index = 0;
-      if (!original->ConvertValue<uint32_t>(
-              original->mapped_index(draco::PointIndex(static_cast<uint32_t>(p))), 1,
-              &index) ||
+      if (!ReadPointValue<uint32_t>(*original, p, 1, &index) ||
           index >= static_cast<uint64_t>(num_points)) {
         return absl::InvalidArgumentError(absl::StrCat(
             "Draco original-index attribute of point ", p, " is out of range"));
@@ -149,8 +160,7 @@ absl::StatusOr<AttributedMesh> ToAttributedMesh(const draco::Mesh& dm,
   std::vector<bool> seen(static_cast<size_t>(num_vertices), false);
   for (int64_t p = 0; p < num_points; ++p) {
     float xyz[3];
-    if (!position->ConvertValue<float>(
-            position->mapped_index(draco::PointIndex(static_cast<uint32_t>(p))), 3, xyz)) {
+    if (!ReadPointValue<float>(*position, p, 3, xyz)) {
       return absl::InvalidArgumentError(
           absl::StrCat("Draco position of point ", p, " cannot be read"));
     }
@@ -186,9 +196,7 @@ absl::StatusOr<AttributedMesh> ToAttributedMesh(const draco::Mesh& dm,
     if (components < 1) continue;
     VertexAttribute attribute{std::move(name), AttributeValues(num_vertices, components)};
     for (int64_t p = 0; p < num_points; ++p) {
-      if (!a->ConvertValue<float>(a->mapped_index(draco::PointIndex(static_cast<uint32_t>(p))),
-                                  static_cast<int8_t>(components),
-                                  attribute.values.row(target[p]).data())) {
+      if (!ReadPointValue<float>(*a, p, components, attribute.values.row(target[p]).data())) {
         return absl::InvalidArgumentError(absl::StrCat(
             "Draco attribute '", attribute.name, "' of point ", p, " cannot be read"));
       }

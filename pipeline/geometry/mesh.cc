@@ -6,17 +6,23 @@
 
 namespace posetransfer::pipeline {
 
+absl::Status CheckMeshSize(int64_t num_vertices, int64_t num_faces, const MeshLimits& limits) {
+  if (num_vertices > limits.max_vertices) {
+    return absl::ResourceExhaustedError(absl::StrCat("mesh has ", num_vertices,
+                                                     " vertices; at most ",
+                                                     limits.max_vertices, " are accepted"));
+  }
+  if (num_faces > limits.max_faces) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "mesh has ", num_faces, " faces; at most ", limits.max_faces, " are accepted"));
+  }
+  return absl::OkStatus();
+}
+
 absl::Status Mesh::Validate(const MeshLimits& limits) const {
   const int64_t n = num_vertices();
   const int64_t m = num_faces();
-  if (n > limits.max_vertices) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "mesh has ", n, " vertices; at most ", limits.max_vertices, " are accepted"));
-  }
-  if (m > limits.max_faces) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "mesh has ", m, " faces; at most ", limits.max_faces, " are accepted"));
-  }
+  if (absl::Status size = CheckMeshSize(n, m, limits); !size.ok()) return size;
   if (n < 3) {
     return absl::InvalidArgumentError(
         absl::StrCat("mesh has ", n, " vertices; at least 3 are needed"));

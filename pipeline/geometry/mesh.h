@@ -29,6 +29,10 @@ struct MeshLimits {
   bool require_faces = true;
 };
 
+/// ResourceExhausted when `num_vertices` or `num_faces` exceeds `limits`: lets decoders
+/// refuse oversized inputs before allocating for them.
+absl::Status CheckMeshSize(int64_t num_vertices, int64_t num_faces, const MeshLimits& limits);
+
 struct Mesh {
   Vertices V;
   Faces F;

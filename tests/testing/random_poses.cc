@@ -71,6 +71,8 @@ RandomPose MakeRandomPose(const KinematicTree& tree, const at::Tensor& source,
   return pose;
 }
 
+double MaxAbs(const at::Tensor& x) { return x.abs().max().item<double>(); }
+
 double MaxAngleBetween(const at::Tensor& A, const at::Tensor& B) {
   const at::Tensor R = at::matmul(A.to(at::kDouble).transpose(-1, -2), B.to(at::kDouble));
   return pipeline::RotationAngle(R).max().item<double>();

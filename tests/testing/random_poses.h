@@ -32,6 +32,9 @@ RandomPose MakeRandomPose(const pipeline::KinematicTree& tree, const at::Tensor&
 /// bone parent(j) -> j. (B, K, 3); row 0 (root) is zero.
 at::Tensor TwistAxes(const pipeline::KinematicTree& tree, const at::Tensor& joints);
 
+/// Largest absolute entry of x, as a double.
+double MaxAbs(const at::Tensor& x);
+
 /// Largest rotation angle (radians) of A^T B over all leading dims, in double.
 double MaxAngleBetween(const at::Tensor& A, const at::Tensor& B);
 

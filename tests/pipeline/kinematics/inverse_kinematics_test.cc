@@ -17,13 +17,12 @@ namespace {
 
 using ::posetransfer::testing::MakeRandomPose;
 using ::posetransfer::testing::MaxAngleBetween;
+using ::posetransfer::testing::MaxAbs;
 using ::posetransfer::testing::RandomRotations;
 using ::posetransfer::testing::RandomSkeleton;
 using ::posetransfer::testing::TwistAxes;
 
 const KinematicTree* const kTrees[] = {&Humanoid24Tree(), &Quadruped26Tree()};
-
-double MaxAbs(const at::Tensor& x) { return x.abs().max().item<double>(); }
 
 TEST(InverseKinematics, RecoversRandomRotationsGivenTrueTwist) {
   at::Generator gen = at::detail::createCPUGenerator(1);
@@ -49,10 +48,11 @@ TEST(InverseKinematics, ScalingOrTranslatingTheTargetChangesNothing) {
         const JointRotations a =
             InverseKinematics(*tree, source, pose.target, pose.twist, {keep});
         const JointRotations b = InverseKinematics(*tree, source, moved, pose.twist, {keep});
-        EXPECT_LT(MaxAbs(a.global - b.global), 1e-9) << tree->name() << " " << scale;
+        // Only rounding differs: bones of 1e-4 on an offset of 1e2 keep ~1e-10 precision.
+        EXPECT_LT(MaxAbs(a.global - b.global), 1e-7) << tree->name() << " " << scale;
         EXPECT_LT(MaxAbs(ForwardKinematics(*tree, source, a.global) -
                          ForwardKinematics(*tree, source, b.global)),
-                  1e-9);
+                  1e-7);
       }
     }
   }

@@ -8,9 +8,8 @@
 namespace posetransfer::pipeline {
 namespace {
 
+using ::posetransfer::testing::MaxAbs;
 using ::posetransfer::testing::RandomRotations;
-
-double MaxAbs(const at::Tensor& x) { return x.abs().max().item<double>(); }
 
 at::Tensor RandomTransforms(int64_t b, int64_t k, at::Generator& gen) {
   return at::cat({RandomRotations({b, k}, at::kDouble, gen),

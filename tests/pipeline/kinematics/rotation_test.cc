@@ -11,9 +11,8 @@ namespace posetransfer::pipeline {
 namespace {
 
 using ::posetransfer::testing::MaxAngleBetween;
+using ::posetransfer::testing::MaxAbs;
 using ::posetransfer::testing::RandomRotations;
-
-double MaxAbs(const at::Tensor& x) { return x.abs().max().item<double>(); }
 
 void ExpectProperRotations(const at::Tensor& R, double tolerance) {
   const at::Tensor eye = at::eye(3, R.options());
@@ -29,8 +28,10 @@ TEST(Rotation, SwingTakesFromOntoToForRandomPairs) {
   ExpectProperRotations(R, 1e-12);
   const at::Tensor moved = at::matmul(R, SafeNormalize(a).unsqueeze(-1)).squeeze(-1);
   EXPECT_LT(MaxAbs(moved - SafeNormalize(b)), 1e-12);
-  // Minimal: the rotation axis is perpendicular to both vectors.
-  EXPECT_NEAR(RotationAngle(R).max().item<double>() <= M_PI + 1e-12, 1.0, 0.0);
+  // Minimal: it turns by exactly the angle between the two vectors.
+  const at::Tensor between =
+      at::atan2(SafeNorm(at::cross(a, b, -1)), (a * b).sum(-1));
+  EXPECT_LT(MaxAbs(RotationAngle(R) - between), 1e-12);
 }
 
 TEST(Rotation, SwingOfParallelAntiParallelAndZeroVectors) {
