@@ -12,6 +12,8 @@ packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler libabsl-dev
   # geometry and mesh codec
   libeigen3-dev libdraco-dev draco
+  # procedural characters, data sidecars and previews
+  libmeshoptimizer-dev nlohmann-json3-dev libpng-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
 )

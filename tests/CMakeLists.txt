@@ -44,6 +44,14 @@ if(POSETRANSFER_WITH_TORCH)
       pipeline/kinematics/linear_blend_skinning_test.cc
       pipeline/kinematics/rotation_test.cc
     LIBS posetransfer_kinematics posetransfer_testing_torch)
+  posetransfer_add_test(synth_test LABEL torch
+    SOURCES
+      pipeline/eval/evaluate_test.cc
+      pipeline/eval/oracle_transfer_test.cc
+      pipeline/synth/character_test.cc
+      pipeline/synth/isosurface_test.cc
+      pipeline/synth/poses_test.cc
+    LIBS posetransfer_synth posetransfer_eval)
 endif()
 
 if(POSETRANSFER_FUZZ)

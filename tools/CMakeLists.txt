@@ -1,3 +1,13 @@
 add_executable(posetransfer-meshtool meshtool.cc)
 target_link_libraries(posetransfer-meshtool PRIVATE posetransfer_codec posetransfer_geometry
   absl::strings absl::str_format)
+
+if(POSETRANSFER_WITH_TORCH)
+  add_executable(posetransfer-synth synth_main.cc)
+  target_link_libraries(posetransfer-synth PRIVATE posetransfer_synth posetransfer_render
+    absl::flags absl::flags_parse absl::str_format)
+  add_executable(posetransfer-eval eval_main.cc)
+  target_link_libraries(posetransfer-eval PRIVATE posetransfer_eval posetransfer_render
+    posetransfer_codec nlohmann_json::nlohmann_json absl::flags absl::flags_parse
+    absl::str_format)
+endif()

@@ -1,16 +1,11 @@
 #include "pipeline/codec/mesh_file.h"
 
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
-#include <fstream>
-#include <sstream>
-
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "pipeline/codec/obj_io.h"
 #include "pipeline/codec/ply_io.h"
+#include "pipeline/common/file_io.h"
 #include "pipeline/common/status_macros.h"
 
 namespace posetransfer::pipeline {
@@ -44,22 +39,7 @@ absl::StatusOr<AttributedMesh> DecodeMeshBytes(absl::string_view bytes,
 
 absl::StatusOr<AttributedMesh> ReadMeshFile(const std::string& path,
                                             const DracoDecodeOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    return absl::NotFoundError(
-        absl::StrCat("cannot open mesh file '", path, "': ", std::strerror(errno)));
-  }
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size > options.max_bytes) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "mesh file '", path, "' is ", size, " bytes; at most ", options.max_bytes,
-        " are accepted"));
-  }
-  in.seekg(0);
-  std::string bytes(static_cast<size_t>(std::max<std::streamoff>(size, 0)), '\0');
-  in.read(bytes.data(), size);
-  if (!in) return absl::DataLossError(absl::StrCat("cannot read mesh file '", path, "'"));
+  PT_ASSIGN_OR_RETURN(const std::string bytes, ReadFileBytes(path, options.max_bytes));
   absl::StatusOr<AttributedMesh> mesh = DecodeMeshBytes(bytes, options);
   if (!mesh.ok()) {
     return absl::Status(mesh.status().code(),
@@ -84,24 +64,7 @@ absl::Status WriteMeshFile(const std::string& path, const AttributedMesh& mesh,
       break;
     }
   }
-  const std::string temporary = path + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) {
-      std::remove(temporary.c_str());
-      return absl::PermissionDeniedError(
-          absl::StrCat("cannot write '", temporary, "': ", std::strerror(errno)));
-    }
-  }
-  if (std::rename(temporary.c_str(), path.c_str()) != 0) {
-    const std::string reason = std::strerror(errno);
-    std::remove(temporary.c_str());
-    return absl::PermissionDeniedError(
-        absl::StrCat("cannot move '", temporary, "' to '", path, "': ", reason));
-  }
-  return absl::OkStatus();
+  return WriteFileAtomically(path, bytes);
 }
 
 }  // namespace posetransfer::pipeline

@@ -1,0 +1,3 @@
+add_library(posetransfer_common file_io.cc)
+target_include_directories(posetransfer_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(posetransfer_common PUBLIC absl::status absl::statusor absl::strings)

@@ -1,0 +1,5 @@
+add_library(posetransfer_data mesh_record.cc)
+target_include_directories(posetransfer_data PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(posetransfer_data
+  PUBLIC posetransfer_codec absl::status absl::statusor
+  PRIVATE nlohmann_json::nlohmann_json absl::strings)

@@ -1,0 +1,72 @@
+// Scoring a transfer method over a test pair list: PMD, CD (x1e-4), keypoint error (mm)
+// and skinning-weight error, with failures counted instead of aborting the run.
+#ifndef POSETRANSFER_PIPELINE_EVAL_EVALUATE_H_
+#define POSETRANSFER_PIPELINE_EVAL_EVALUATE_H_
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "pipeline/codec/vertex_attribute.h"
+#include "pipeline/data/mesh_record.h"
+#include "pipeline/eval/pair_list.h"
+#include "pipeline/skeleton/kinematic_tree.h"
+
+namespace posetransfer::pipeline {
+
+/// Everything a method may see of one pair, plus what only oracles may use (truth
+/// rotations in the labels and `true_weights`).
+struct PairInputs {
+  const KinematicTree* tree = nullptr;
+  AttributedMesh source, target;
+  MeshLabels source_labels, target_labels;
+  AttributeValues true_weights;  // #V_source by K
+};
+
+struct TransferOutput {
+  Vertices V;                              // source order and frame
+  std::optional<Keypoints> keypoints;      // K by 3 when the method has them
+  std::optional<AttributeValues> weights;  // #V by K when the method has them
+};
+
+using TransferMethod = std::function<absl::StatusOr<TransferOutput>(const PairInputs&)>;
+
+/// "source" (no transfer), "oracle" and "oracle-no-twist". NotFound for other names.
+absl::StatusOr<TransferMethod> BuiltinMethod(const std::string& name);
+
+struct PairScore {
+  bool failed = false;
+  std::string error;
+  double pmd = 0, cd = 0;  // x1e-4
+  std::optional<double> keypoint_mm, weight_error;
+};
+
+struct ListReport {
+  std::string list;
+  std::vector<PairScore> pairs;
+  int failures = 0;
+  double pmd = 0, cd = 0;                    // means over scored pairs, x1e-4
+  std::optional<double> keypoint_mm, weight_error;
+};
+
+/// Keypoint error in millimetres: mean distance between corresponding keypoints after
+/// centring each set on its own mean (translation does not count, as for PMD).
+double KeypointErrorMm(const Keypoints& a, const Keypoints& b);
+
+/// Mean over vertices of half the L1 distance between weight rows (0 = identical,
+/// 1 = disjoint supports).
+double SkinningWeightError(const AttributeValues& a, const AttributeValues& b);
+
+/// Scores `method` on ROOT/test/LIST.json. `on_pair` (optional) sees each pair's inputs,
+/// output and score, e.g. to render previews. Errors only for unreadable lists;
+/// per-pair failures are counted in the report.
+absl::StatusOr<ListReport> EvaluateList(
+    const std::string& root, const std::string& list, const TransferMethod& method,
+    const std::function<void(int, const PairInputs&, const TransferOutput&, const Vertices&)>&
+        on_pair = nullptr);
+
+}  // namespace posetransfer::pipeline
+
+#endif  // POSETRANSFER_PIPELINE_EVAL_EVALUATE_H_

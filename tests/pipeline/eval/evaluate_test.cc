@@ -1,0 +1,67 @@
+#include "pipeline/eval/evaluate.h"
+
+#include <cstdlib>
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "pipeline/synth/dataset_writer.h"
+#include "tests/testing/status_matchers.h"
+
+namespace posetransfer::pipeline {
+namespace {
+
+using ::posetransfer::testing::StatusIs;
+
+TEST(EvaluateMetrics, KeypointAndWeightErrors) {
+  Keypoints a(2, 3), b(2, 3);
+  a << 0, 0, 0, 1, 0, 0;
+  b << 5, 5, 5, 6, 5, 5;  // a translated copy
+  EXPECT_NEAR(KeypointErrorMm(a, b), 0.0, 1e-12);
+  b(1, 0) = 6.002;  // each centred point moves 1 mm
+  EXPECT_NEAR(KeypointErrorMm(a, b), 1.0, 1e-9);
+  AttributeValues w(2, 2), v(2, 2);
+  w << 1, 0, 0.5, 0.5;
+  v << 0, 1, 0.5, 0.5;
+  EXPECT_NEAR(SkinningWeightError(w, v), 0.5, 1e-7);
+}
+
+// A small generated data set end to end: the layout the writer documents, the oracle
+// exact up to the posed-source floor, the source baseline far worse.
+TEST(Evaluate, SmallDatasetScoresSourceAndOracle) {
+  const std::string root =
+      (std::filesystem::temp_directory_path() / ("pt_synth_" + std::to_string(::getpid())))
+          .string();
+  synth::DatasetOptions options;
+  options.train_humanoids = options.train_quadrupeds = 1;
+  options.test_humanoids = options.test_quadrupeds = 2;
+  options.train_poses = 2;
+  options.humanoid_pairs = options.quadruped_pairs = options.cross_resolution_pairs = 3;
+  ASSERT_TRUE(synth::GenerateDataset(options, root, nullptr).ok());
+  for (const char* file : {"dataset.json", "identities/h_train_000.json",
+                           "identities/q_test_001_test.drc", "train/h_train_000/0001.drc",
+                           "train/q_train_000/0001.json", "test/cross_resolution.json",
+                           "test/humanoid/002_gt.drc"}) {
+    EXPECT_TRUE(std::filesystem::exists(root + "/" + file)) << file;
+  }
+  const auto source = BuiltinMethod("source");
+  const auto oracle = BuiltinMethod("oracle");
+  ASSERT_TRUE(source.ok() && oracle.ok());
+  for (const char* list : {"humanoid", "quadruped", "cross_resolution"}) {
+    auto s = EvaluateList(root, list, *source);
+    auto o = EvaluateList(root, list, *oracle);
+    ASSERT_TRUE(s.ok() && o.ok());
+    EXPECT_EQ(s->pairs.size(), 3u);
+    EXPECT_EQ(s->failures + o->failures, 0);
+    EXPECT_LT(o->pmd * 50, s->pmd) << list;
+    ASSERT_TRUE(o->keypoint_mm.has_value());
+    EXPECT_LT(*o->keypoint_mm, 1e-3);  // the skeleton itself is exact
+    EXPECT_NEAR(*o->weight_error, 0.0, 1e-9);
+  }
+  EXPECT_THAT(EvaluateList(root, "missing", *source), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(BuiltinMethod("magic"), StatusIs(absl::StatusCode::kNotFound));
+  std::filesystem::remove_all(root);
+}
+
+}  // namespace
+}  // namespace posetransfer::pipeline

@@ -1,0 +1,174 @@
+// posetransfer-eval: scores a transfer method on the procedural test pair lists, or
+// scores the outputs another system wrote for a folder of triplets.
+//
+//   posetransfer-eval --data data/synth --method oracle [--lists humanoid,quadruped,...]
+//                     [--json out.json] [--preview DIR] [--preview_count 4]
+//   posetransfer-eval --triplets DIR   (NN_src.obj, NN_tgt.obj, NN_gt.obj, NN_out.obj;
+//                                       without NN_out the source itself is scored)
+// Exit codes: 0 ok, 2 usage, 3 unreadable input, 4 output not written.
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <ATen/Parallel.h>
+#include <nlohmann/json.hpp>
+
+#include "absl/flags/flag.h"
+#include "absl/flags/parse.h"
+#include "absl/flags/usage.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "pipeline/codec/mesh_file.h"
+#include "pipeline/common/file_io.h"
+#include "pipeline/eval/evaluate.h"
+#include "pipeline/geometry/pose_metrics.h"
+#include "pipeline/render/rasterizer.h"
+
+ABSL_FLAG(std::string, data, "", "Data set root written by posetransfer-synth.");
+ABSL_FLAG(std::string, method, "source", "source, oracle or oracle-no-twist.");
+ABSL_FLAG(std::string, lists, "humanoid,quadruped,cross_resolution", "Pair lists to score.");
+ABSL_FLAG(std::string, json, "", "Also write the report as JSON here.");
+ABSL_FLAG(std::string, preview, "", "Folder for source | target | result | truth PNGs.");
+ABSL_FLAG(int, preview_count, 4, "Pairs per list to preview.");
+ABSL_FLAG(std::string, triplets, "", "Score a folder of NN_src/NN_gt/NN_out OBJ triplets.");
+
+namespace posetransfer::tools {
+namespace {
+
+using pipeline::Vertices;
+
+std::string Optional(const std::optional<double>& v, const char* format) {
+  return v ? absl::StrFormat(format, *v) : std::string("-");
+}
+
+void RenderPreview(const std::string& path, const pipeline::PairInputs& in,
+                   const Vertices& result, const Vertices& truth) {
+  constexpr int kTile = 240;
+  pipeline::Image image(4 * kTile, kTile);
+  const pipeline::Mesh meshes[] = {in.source.mesh, in.target.mesh,
+                                   {result, in.source.mesh.F}, {truth, in.source.mesh.F}};
+  const Eigen::Vector3f colors[] = {{0.55f, 0.65f, 0.85f}, {0.7f, 0.7f, 0.7f},
+                                    {0.5f, 0.8f, 0.55f}, {0.85f, 0.7f, 0.45f}};
+  for (int t = 0; t < 4; ++t) {
+    pipeline::TileView view;
+    view.x = t * kTile;
+    view.width = view.height = kTile;
+    view.color = colors[t];
+    pipeline::RenderMesh(meshes[t], view, &image);
+  }
+  (void)pipeline::WritePng(image, path);
+}
+
+int ScoreTriplets(const std::string& dir) {
+  double pmd_sum = 0, cd_sum = 0;
+  int count = 0, outputs = 0;
+  std::printf("%-4s %10s %10s  %s\n", "id", "PMD", "CD", "scored");
+  for (int i = 0; i < 10000; ++i) {
+    const std::string id = absl::StrFormat("%02d", i);
+    const std::string src = absl::StrCat(dir, "/", id, "_src.obj");
+    if (!std::filesystem::exists(src)) break;
+    const std::string out = absl::StrCat(dir, "/", id, "_out.obj");
+    const bool has_out = std::filesystem::exists(out);
+    auto scored = pipeline::ReadMeshFile(has_out ? out : src);
+    auto truth = pipeline::ReadMeshFile(absl::StrCat(dir, "/", id, "_gt.obj"));
+    absl::Status status = !scored.ok() ? scored.status() : truth.status();
+    absl::StatusOr<double> pmd = 0.0, cd = 0.0;
+    if (status.ok()) {
+      pmd = pipeline::PointwiseMeshDistance(scored->mesh.V, truth->mesh.V);
+      cd = pipeline::ChamferDistance(scored->mesh.V, truth->mesh.V);
+      status = !pmd.ok() ? pmd.status() : cd.status();
+    }
+    if (!status.ok()) {
+      std::fprintf(stderr, "triplet %s: %s\n", id.c_str(), status.ToString().c_str());
+      return 3;
+    }
+    std::printf("%-4s %10.2f %10.2f  %s\n", id.c_str(), *pmd * pipeline::kMetricReportScale,
+                *cd * pipeline::kMetricReportScale, has_out ? "output" : "source");
+    pmd_sum += *pmd;
+    cd_sum += *cd;
+    outputs += has_out;
+    ++count;
+  }
+  if (count == 0) {
+    std::fprintf(stderr, "no NN_src.obj triplets in %s\n", dir.c_str());
+    return 3;
+  }
+  std::printf("mean over %d triplets (%d with output): PMD %.2f  CD %.2f  (x1e-4)\n", count,
+              outputs, pmd_sum / count * pipeline::kMetricReportScale,
+              cd_sum / count * pipeline::kMetricReportScale);
+  return 0;
+}
+
+int Run() {
+  at::set_num_threads(1);
+  if (!absl::GetFlag(FLAGS_triplets).empty()) return ScoreTriplets(absl::GetFlag(FLAGS_triplets));
+  const std::string root = absl::GetFlag(FLAGS_data);
+  if (root.empty()) {
+    std::fprintf(stderr, "give --data (a posetransfer-synth folder) or --triplets DIR\n");
+    return 2;
+  }
+  absl::StatusOr<pipeline::TransferMethod> method =
+      pipeline::BuiltinMethod(absl::GetFlag(FLAGS_method));
+  if (!method.ok()) {
+    std::fprintf(stderr, "%s\n", std::string(method.status().message()).c_str());
+    return 2;
+  }
+  const std::string preview = absl::GetFlag(FLAGS_preview);
+  if (!preview.empty()) std::filesystem::create_directories(preview);
+  nlohmann::json report_json = {{"method", absl::GetFlag(FLAGS_method)}, {"lists", {}}};
+  std::printf("method %s on %s\n%-18s %6s %9s %9s %10s %9s %8s\n",
+              absl::GetFlag(FLAGS_method).c_str(), root.c_str(), "list", "pairs", "PMD", "CD",
+              "kp (mm)", "weights", "failed");
+  const std::vector<std::string> lists = absl::StrSplit(absl::GetFlag(FLAGS_lists), ',');
+  for (const std::string& list : lists) {
+    const int preview_count = absl::GetFlag(FLAGS_preview_count);
+    auto on_pair = [&](int i, const pipeline::PairInputs& in,
+                       const pipeline::TransferOutput& out, const Vertices& truth) {
+      if (!preview.empty() && i < preview_count) {
+        RenderPreview(absl::StrFormat("%s/%s_%03d.png", preview, list, i), in, out.V, truth);
+      }
+    };
+    absl::StatusOr<pipeline::ListReport> r = pipeline::EvaluateList(root, list, *method, on_pair);
+    if (!r.ok()) {
+      std::fprintf(stderr, "%s\n", r.status().ToString().c_str());
+      return 3;
+    }
+    std::printf("%-18s %6zu %9.3f %9.3f %10s %9s %8d\n", list.c_str(), r->pairs.size(), r->pmd,
+                r->cd, Optional(r->keypoint_mm, "%.3f").c_str(),
+                Optional(r->weight_error, "%.4f").c_str(), r->failures);
+    nlohmann::json pairs = nlohmann::json::array();
+    for (const pipeline::PairScore& p : r->pairs) {
+      nlohmann::json j = {{"pmd", p.pmd}, {"cd", p.cd}, {"failed", p.failed}};
+      if (p.failed) j["error"] = p.error;
+      if (p.keypoint_mm) j["keypoint_mm"] = *p.keypoint_mm;
+      if (p.weight_error) j["weight_error"] = *p.weight_error;
+      pairs.push_back(j);
+    }
+    nlohmann::json summary = {{"pairs", r->pairs.size()}, {"pmd", r->pmd}, {"cd", r->cd},
+                              {"failures", r->failures}, {"per_pair", pairs}};
+    if (r->keypoint_mm) summary["keypoint_mm"] = *r->keypoint_mm;
+    if (r->weight_error) summary["weight_error"] = *r->weight_error;
+    report_json["lists"][list] = summary;
+  }
+  std::printf("(PMD and CD x1e-4; keypoint error after centring on the keypoint mean, mm; weights: mean half-L1)\n");
+  if (!absl::GetFlag(FLAGS_json).empty()) {
+    const absl::Status s =
+        pipeline::WriteFileAtomically(absl::GetFlag(FLAGS_json), report_json.dump(1));
+    if (!s.ok()) {
+      std::fprintf(stderr, "%s\n", s.ToString().c_str());
+      return 4;
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace posetransfer::tools
+
+int main(int argc, char** argv) {
+  absl::SetProgramUsageMessage("Scores pose-transfer methods on the procedural benchmark.");
+  absl::ParseCommandLine(argc, argv);
+  return posetransfer::tools::Run();
+}
