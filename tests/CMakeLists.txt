@@ -35,6 +35,12 @@ posetransfer_add_test(codec_test LABEL notorch
     pipeline/codec/ply_io_test.cc
   LIBS posetransfer_codec)
 
+posetransfer_add_test(data_render_test LABEL notorch
+  SOURCES
+    pipeline/data/mesh_record_test.cc
+    pipeline/render/rasterizer_test.cc
+  LIBS posetransfer_data posetransfer_render)
+
 if(POSETRANSFER_WITH_TORCH)
   add_library(posetransfer_testing_torch STATIC testing/random_poses.cc)
   target_link_libraries(posetransfer_testing_torch PUBLIC posetransfer_kinematics)

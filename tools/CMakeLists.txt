@@ -1,6 +1,6 @@
 add_executable(posetransfer-meshtool meshtool.cc)
 target_link_libraries(posetransfer-meshtool PRIVATE posetransfer_codec posetransfer_geometry
-  absl::strings absl::str_format)
+  absl::strings)
 
 if(POSETRANSFER_WITH_TORCH)
   add_executable(posetransfer-synth synth_main.cc)

@@ -1,9 +1,7 @@
-// posetransfer-meshtool: converts meshes between OBJ, PLY and Draco, and scores
-// pose-transfer triplet folders with the project's metrics.
+// posetransfer-meshtool: converts meshes between OBJ, PLY and Draco.
 //
 //   posetransfer-meshtool convert IN OUT [--method sequential|edgebreaker]
 //                                        [--position_bits N] [--up +y|+z|...]
-//   posetransfer-meshtool score DIR      (NN_src, NN_gt and optional NN_out .obj files)
 //
 // Exit codes: 0 ok, 2 usage, 3 unreadable or invalid input, 4 failed output.
 #include <cstdio>
@@ -12,11 +10,8 @@
 #include <vector>
 
 #include "absl/strings/numbers.h"
-#include "absl/strings/str_cat.h"
-#include "absl/strings/str_format.h"
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/geometry/canonical_frame.h"
-#include "pipeline/geometry/pose_metrics.h"
 
 namespace posetransfer::tools {
 namespace {
@@ -31,10 +26,7 @@ int Usage() {
                "  posetransfer-meshtool convert IN OUT [--method sequential|edgebreaker]\n"
                "                                       [--position_bits N] [--up AXIS]\n"
                "      IN/OUT: .obj, .ply or .drc. --up converts a file whose up axis is\n"
-               "      AXIS (+z, -y, ...) to +Y up.\n"
-               "  posetransfer-meshtool score DIR\n"
-               "      DIR holds NN_src.obj, NN_gt.obj and, when a method wrote it,\n"
-               "      NN_out.obj; without NN_out the source itself is scored (no transfer).\n");
+               "      AXIS (+z, -y, ...) to +Y up.\n");
   return kUsage;
 }
 
@@ -81,52 +73,10 @@ int Convert(const std::vector<std::string>& args) {
   return 0;
 }
 
-int Score(const std::string& dir) {
-  double pmd_sum = 0.0, cd_sum = 0.0;
-  int count = 0, outputs = 0;
-  std::printf("%-4s %10s %10s  %s\n", "id", "PMD", "CD", "scored");
-  for (int i = 0; i < 1000; ++i) {
-    const std::string id = absl::StrFormat("%02d", i);
-    const std::string src = absl::StrCat(dir, "/", id, "_src.obj");
-    if (!std::filesystem::exists(src)) break;
-    const std::string out = absl::StrCat(dir, "/", id, "_out.obj");
-    const bool has_out = std::filesystem::exists(out);
-    auto scored = pipeline::ReadMeshFile(has_out ? out : src);
-    auto truth = pipeline::ReadMeshFile(absl::StrCat(dir, "/", id, "_gt.obj"));
-    if (!scored.ok() || !truth.ok()) {
-      std::fprintf(stderr, "%s\n",
-                   (scored.ok() ? truth.status() : scored.status()).ToString().c_str());
-      return kInput;
-    }
-    auto pmd = pipeline::PointwiseMeshDistance(scored->mesh.V, truth->mesh.V);
-    auto cd = pipeline::ChamferDistance(scored->mesh.V, truth->mesh.V);
-    if (!pmd.ok() || !cd.ok()) {
-      std::fprintf(stderr, "%s: %s\n", id.c_str(),
-                   (pmd.ok() ? cd.status() : pmd.status()).ToString().c_str());
-      return kInput;
-    }
-    std::printf("%-4s %10.2f %10.2f  %s\n", id.c_str(), *pmd * pipeline::kMetricReportScale,
-                *cd * pipeline::kMetricReportScale, has_out ? "output" : "source");
-    pmd_sum += *pmd;
-    cd_sum += *cd;
-    outputs += has_out;
-    ++count;
-  }
-  if (count == 0) {
-    std::fprintf(stderr, "no NN_src.obj triplets in %s\n", dir.c_str());
-    return kInput;
-  }
-  std::printf("mean over %d triplets (%d with output): PMD %.2f  CD %.2f  (x1e-4)\n", count,
-              outputs, pmd_sum / count * pipeline::kMetricReportScale,
-              cd_sum / count * pipeline::kMetricReportScale);
-  return 0;
-}
-
 int Run(const std::vector<std::string>& args) {
   if (args.empty() || args[0] == "--help" || args[0] == "-h") return Usage();
   const std::vector<std::string> rest(args.begin() + 1, args.end());
   if (args[0] == "convert") return Convert(rest);
-  if (args[0] == "score" && rest.size() == 1) return Score(rest[0]);
   return Usage();
 }
 

@@ -7,6 +7,8 @@
 #include <thread>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include <nlohmann/json.hpp>
 
 #include "absl/strings/str_cat.h"
@@ -51,8 +53,27 @@ const RestMesh& AtResolution(const Character& c, const std::string& resolution) 
   return resolution == "train" ? c.train : c.test;
 }
 
-// Poses for one split: half random within the limits, half clip frames.
+Pose MakeAnyPose(const KinematicTree& tree, const std::string& split, uint64_t seed);
+
+// Largest rotation angle (degrees) of any joint but the root: how far from rest a pose is.
+double Articulation(const Pose& pose) {
+  double most = 0;
+  for (size_t j = 1; j < pose.local.size(); ++j) {
+    most = std::max(most, Eigen::AngleAxisd(pose.local[j]).angle() * 180.0 / M_PI);
+  }
+  return most;
+}
+
+// Poses for one split: half random within the limits, half clip frames. Test poses are
+// at least 25 degrees from rest at some joint, so no test source is in the rest pose.
 Pose MakePose(const KinematicTree& tree, const std::string& split, uint64_t seed) {
+  for (uint64_t attempt = 0;; ++attempt) {
+    Pose pose = MakeAnyPose(tree, split, Mix(seed + attempt));
+    if (split != "test" || Articulation(pose) >= 25.0) return pose;
+  }
+}
+
+Pose MakeAnyPose(const KinematicTree& tree, const std::string& split, uint64_t seed) {
   std::mt19937_64 rng(seed);
   const std::vector<std::string> clips = ClipNames(tree);
   const bool from_clip = std::uniform_int_distribution<int>(0, 1)(rng) == 1;
