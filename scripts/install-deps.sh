@@ -7,7 +7,7 @@ packages=(
   # toolchain
   cmake ninja-build pkg-config g++ ccache mold clang libclang-rt-14-dev
   # LibTorch (CPU) with a fast BLAS and the Gloo backend for data-parallel training
-  libtorch-dev libopenblas0-openmp libgloo-dev
+  libtorch-dev libopenblas0-openmp libgloo-dev libssl-dev
   # gRPC + Protobuf + Abseil
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler libabsl-dev
   # geometry and mesh codec

@@ -58,6 +58,9 @@ if(POSETRANSFER_WITH_TORCH)
       pipeline/synth/isosurface_test.cc
       pipeline/synth/poses_test.cc
     LIBS posetransfer_synth posetransfer_eval)
+  posetransfer_add_test(model_test LABEL torch
+    SOURCES pipeline/model/model_test.cc
+    LIBS posetransfer_train posetransfer_model posetransfer_inference posetransfer_synth)
 endif()
 
 if(POSETRANSFER_FUZZ)

@@ -7,7 +7,13 @@ if(POSETRANSFER_WITH_TORCH)
   target_link_libraries(posetransfer-synth PRIVATE posetransfer_synth posetransfer_render
     absl::flags absl::flags_parse absl::str_format)
   add_executable(posetransfer-eval eval_main.cc)
-  target_link_libraries(posetransfer-eval PRIVATE posetransfer_eval posetransfer_render
+  target_link_libraries(posetransfer-eval PRIVATE posetransfer_eval posetransfer_inference posetransfer_render
     posetransfer_codec nlohmann_json::nlohmann_json absl::flags absl::flags_parse
     absl::str_format)
+endif()
+
+if(POSETRANSFER_WITH_TORCH)
+  add_executable(posetransfer-train train_main.cc)
+  target_link_libraries(posetransfer-train PRIVATE posetransfer_train absl::flags
+    absl::flags_parse)
 endif()

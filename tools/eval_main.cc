@@ -1,7 +1,8 @@
 // posetransfer-eval: scores a transfer method on the procedural test pair lists, or
 // scores the outputs another system wrote for a folder of triplets.
 //
-//   posetransfer-eval --data data/synth --method oracle [--lists humanoid,quadruped,...]
+//   posetransfer-eval --data data/synth --method oracle|source|oracle-no-twist|model
+//                     [--model models/humanoid/1] [--lists humanoid,quadruped,...]
 //                     [--json out.json] [--preview DIR] [--preview_count 4]
 //   posetransfer-eval --triplets DIR   (NN_src.obj, NN_tgt.obj, NN_gt.obj, NN_out.obj;
 //                                       without NN_out the source itself is scored)
@@ -24,10 +25,13 @@
 #include "pipeline/common/file_io.h"
 #include "pipeline/eval/evaluate.h"
 #include "pipeline/geometry/pose_metrics.h"
+#include "pipeline/inference/pose_transfer_runner.h"
 #include "pipeline/render/rasterizer.h"
 
 ABSL_FLAG(std::string, data, "", "Data set root written by posetransfer-synth.");
-ABSL_FLAG(std::string, method, "source", "source, oracle or oracle-no-twist.");
+ABSL_FLAG(std::string, method, "source", "source, oracle, oracle-no-twist or model.");
+ABSL_FLAG(std::string, model, "", "Model version directory for --method model (and --triplets).");
+ABSL_FLAG(std::string, triplet_out, "", "With --triplets and --model: write NN_out.obj here.");
 ABSL_FLAG(std::string, lists, "humanoid,quadruped,cross_resolution", "Pair lists to score.");
 ABSL_FLAG(std::string, json, "", "Also write the report as JSON here.");
 ABSL_FLAG(std::string, preview, "", "Folder for source | target | result | truth PNGs.");
@@ -61,7 +65,35 @@ void RenderPreview(const std::string& path, const pipeline::PairInputs& in,
   (void)pipeline::WritePng(image, path);
 }
 
+absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
+  if (absl::GetFlag(FLAGS_model).empty()) {
+    return absl::InvalidArgumentError("--model DIR (a model version directory) is needed");
+  }
+  return pipeline::PoseTransferRunner::Load(absl::GetFlag(FLAGS_model), {});
+}
+
+pipeline::TransferMethod ModelMethod(const pipeline::PoseTransferRunner* runner) {
+  return [runner](const pipeline::PairInputs& in)
+             -> absl::StatusOr<pipeline::TransferOutput> {
+    absl::StatusOr<pipeline::RunnerResult> r =
+        runner->Transfer(in.source.mesh, in.target.mesh, {});
+    if (!r.ok()) return r.status();
+    return pipeline::TransferOutput{r->V, r->result_keypoints, r->weights};
+  };
+}
+
 int ScoreTriplets(const std::string& dir) {
+  std::unique_ptr<pipeline::PoseTransferRunner> runner;
+  if (!absl::GetFlag(FLAGS_model).empty()) {
+    auto loaded = LoadRunner();
+    if (!loaded.ok()) {
+      std::fprintf(stderr, "%s\n", loaded.status().ToString().c_str());
+      return 3;
+    }
+    runner = std::move(*loaded);
+  }
+  const std::string write_dir = absl::GetFlag(FLAGS_triplet_out);
+  if (!write_dir.empty()) std::filesystem::create_directories(write_dir);
   double pmd_sum = 0, cd_sum = 0;
   int count = 0, outputs = 0;
   std::printf("%-4s %10s %10s  %s\n", "id", "PMD", "CD", "scored");
@@ -70,10 +102,23 @@ int ScoreTriplets(const std::string& dir) {
     const std::string src = absl::StrCat(dir, "/", id, "_src.obj");
     if (!std::filesystem::exists(src)) break;
     const std::string out = absl::StrCat(dir, "/", id, "_out.obj");
-    const bool has_out = std::filesystem::exists(out);
-    auto scored = pipeline::ReadMeshFile(has_out ? out : src);
+    const bool has_out = runner != nullptr || std::filesystem::exists(out);
+    auto scored = pipeline::ReadMeshFile(has_out && runner == nullptr ? out : src);
     auto truth = pipeline::ReadMeshFile(absl::StrCat(dir, "/", id, "_gt.obj"));
     absl::Status status = !scored.ok() ? scored.status() : truth.status();
+    if (status.ok() && runner != nullptr) {
+      auto target = pipeline::ReadMeshFile(absl::StrCat(dir, "/", id, "_tgt.obj"));
+      auto result = target.ok() ? runner->Transfer(scored->mesh, target->mesh, {})
+                                : absl::StatusOr<pipeline::RunnerResult>(target.status());
+      status = result.status();
+      if (status.ok()) {
+        scored->mesh.V = result->V;
+        if (!write_dir.empty()) {
+          status = pipeline::WriteMeshFile(absl::StrCat(write_dir, "/", id, "_out.obj"),
+                                           {scored->mesh, {}});
+        }
+      }
+    }
     absl::StatusOr<double> pmd = 0.0, cd = 0.0;
     if (status.ok()) {
       pmd = pipeline::PointwiseMeshDistance(scored->mesh.V, truth->mesh.V);
@@ -109,8 +154,19 @@ int Run() {
     std::fprintf(stderr, "give --data (a posetransfer-synth folder) or --triplets DIR\n");
     return 2;
   }
-  absl::StatusOr<pipeline::TransferMethod> method =
-      pipeline::BuiltinMethod(absl::GetFlag(FLAGS_method));
+  std::unique_ptr<pipeline::PoseTransferRunner> runner;
+  absl::StatusOr<pipeline::TransferMethod> method;
+  if (absl::GetFlag(FLAGS_method) == "model") {
+    auto loaded = LoadRunner();
+    if (!loaded.ok()) {
+      std::fprintf(stderr, "%s\n", loaded.status().ToString().c_str());
+      return 3;
+    }
+    runner = std::move(*loaded);
+    method = ModelMethod(runner.get());
+  } else {
+    method = pipeline::BuiltinMethod(absl::GetFlag(FLAGS_method));
+  }
   if (!method.ok()) {
     std::fprintf(stderr, "%s\n", std::string(method.status().message()).c_str());
     return 2;

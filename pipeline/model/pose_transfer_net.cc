@@ -1,0 +1,101 @@
+#include "pipeline/model/pose_transfer_net.h"
+
+#include <vector>
+
+namespace posetransfer::pipeline {
+namespace {
+
+// Per-point (or per-row) MLP: Linear + GELU between layers, none after the last.
+torch::nn::Sequential Mlp(const std::vector<int64_t>& widths) {
+  torch::nn::Sequential seq;
+  for (size_t i = 0; i + 1 < widths.size(); ++i) {
+    seq->push_back(torch::nn::Linear(widths[i], widths[i + 1]));
+    if (i + 2 < widths.size()) seq->push_back(torch::nn::GELU());
+  }
+  return seq;
+}
+
+// Bone segment ends (B, K, 3) for the tree, following the same rule as the generator's
+// skinning weights.
+at::Tensor BoneEnds(const KinematicTree& tree, const at::Tensor& joints) {
+  std::vector<at::Tensor> ends;
+  for (int k = 0; k < tree.num_joints(); ++k) {
+    const at::Tensor j = joints.select(1, k);
+    ends.push_back(tree.is_leaf(k)
+                       ? j + 0.6 * (j - joints.select(1, tree.parents()[k]))
+                       : joints.select(1, tree.primary_child()[k]));
+  }
+  return at::stack(ends, 1);
+}
+
+}  // namespace
+
+at::Tensor BoneDistances(const KinematicTree& tree, const at::Tensor& points,
+                         const at::Tensor& joints) {
+  const at::Tensor a = joints.unsqueeze(1);                      // (B, 1, K, 3)
+  const at::Tensor ab = BoneEnds(tree, joints).unsqueeze(1) - a;  // (B, 1, K, 3)
+  const at::Tensor ap = points.unsqueeze(2) - a;                  // (B, N, K, 3)
+  const at::Tensor t =
+      ((ap * ab).sum(-1) / ab.square().sum(-1).clamp_min(1e-12)).clamp(0.0, 1.0);
+  return (ap - t.unsqueeze(-1) * ab).square().sum(-1).clamp_min(1e-12).sqrt();
+}
+
+PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
+                                         const PoseTransferNetOptions& options)
+    : torch::nn::Module("PoseTransferNet"), tree_(tree), options_(options) {
+  const int64_t k = tree.num_joints();
+  const int64_t l = options.local_width, g = options.global_width, h = options.hidden_width;
+  local_ = register_module("local_encoder", Mlp({3, l, l}));
+  // Not "global": module names become identifiers in the saved TorchScript archive.
+  global_ = register_module("global_encoder", Mlp({l, 2 * l, g}));
+  keypoint_head_ = register_module("keypoint_head", Mlp({l + g, h, h, 4 * k}));
+  twist_head_ = register_module("twist_head", Mlp({g + 3 * k, h, h, 2 * k}));
+  skin_head_ = register_module("skin_head", Mlp({l + g + k, h, h, k}));
+  refine_head_ = register_module("refine_head", Mlp({6 + l + g + g, h, h, 3}));
+  // Start the refiner at zero offsets: training begins from plain LBS.
+  auto last = refine_head_->ptr<torch::nn::LinearImpl>(refine_head_->size() - 1);
+  torch::NoGradGuard no_grad;
+  last->weight.zero_();
+  last->bias.zero_();
+}
+
+MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points) {
+  MeshAnalysis m;
+  m.points = points;
+  m.local = local_->forward(points);
+  m.global = std::get<0>(global_->forward(m.local).max(1));
+  const int64_t b = points.size(0), n = points.size(1), k = tree_.num_joints();
+  const at::Tensor features =
+      at::cat({m.local, m.global.unsqueeze(1).expand({b, n, options_.global_width})}, -1);
+  const at::Tensor head = keypoint_head_->forward(features).view({b, n, k, 4});
+  // Each keypoint is a soft-argmax over the points, each point voting with an offset.
+  const at::Tensor vote = at::softmax(head.select(-1, 0), /*dim=*/1);          // (B, N, K)
+  const at::Tensor position = points.unsqueeze(2) + head.narrow(-1, 1, 3) * 0.1;  // (B, N, K, 3)
+  m.keypoints = (vote.unsqueeze(-1) * position).sum(1);
+  const at::Tensor relative = (m.keypoints - m.keypoints.select(1, 0).unsqueeze(1)).flatten(1);
+  m.twist = twist_head_->forward(at::cat({m.global, relative}, -1)).view({b, k, 2});
+  return m;
+}
+
+at::Tensor PoseTransferNetImpl::Skin(const MeshAnalysis& mesh) {
+  const int64_t b = mesh.points.size(0), n = mesh.points.size(1);
+  const at::Tensor distances = BoneDistances(tree_, mesh.points, mesh.keypoints);
+  const at::Tensor features = at::cat(
+      {mesh.local, mesh.global.unsqueeze(1).expand({b, n, options_.global_width}), distances * 10.0},
+      -1);
+  return at::softmax(skin_head_->forward(features), -1);
+}
+
+at::Tensor PoseTransferNetImpl::Refine(const MeshAnalysis& source, const at::Tensor& coarse) {
+  const int64_t b = coarse.size(0), n = coarse.size(1);
+  // The coarse shape's own global feature tells the refiner which pose it is in.
+  const at::Tensor coarse_global = std::get<0>(global_->forward(local_->forward(coarse)).max(1));
+  const at::Tensor features =
+      at::cat({coarse, source.points, source.local,
+               source.global.unsqueeze(1).expand({b, n, options_.global_width}),
+               coarse_global.unsqueeze(1).expand({b, n, options_.global_width})},
+              -1);
+  return refine_head_->forward(features);
+}
+
+}  // namespace posetransfer::pipeline

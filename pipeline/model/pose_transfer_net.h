@@ -1,0 +1,69 @@
+// The four learned parts of DESIGN.md §2, as one LibTorch module whose submodule names are
+// the checkpoint keys. Every layer is per point, a global max-pool or a per-mesh MLP:
+// nothing depends on vertex count or order.
+//
+// Inputs are canonical point sets (B, N, 3): centred on the bounding box, unit largest
+// side, +Y up (pipeline/geometry/canonical_frame.h).
+#ifndef POSETRANSFER_PIPELINE_MODEL_POSE_TRANSFER_NET_H_
+#define POSETRANSFER_PIPELINE_MODEL_POSE_TRANSFER_NET_H_
+
+#include <torch/nn.h>
+
+#include "pipeline/skeleton/kinematic_tree.h"
+
+namespace posetransfer::pipeline {
+
+struct PoseTransferNetOptions {
+  /// Per-point feature width of the encoder's first stage.
+  int local_width = 64;
+  /// Width of the max-pooled global feature.
+  int global_width = 256;
+  /// Hidden width of every head.
+  int hidden_width = 128;
+};
+
+/// What the networks see of one mesh; every tensor is in that mesh's canonical frame.
+struct MeshAnalysis {
+  at::Tensor points;     // (B, N, 3)
+  at::Tensor local;      // (B, N, local_width) per-point features
+  at::Tensor global;     // (B, global_width)
+  at::Tensor keypoints;  // (B, K, 3) the tree's joints
+  at::Tensor twist;      // (B, K, 2) (cos, sin) of each joint's twist from the reference
+};
+
+class PoseTransferNetImpl : public torch::nn::Module {
+ public:
+  /// IMPORTANT: `tree` must outlive the module.
+  PoseTransferNetImpl(const KinematicTree& tree, const PoseTransferNetOptions& options);
+
+  /// Keypoint detector F^K and twist network F^phi on one point set (B, N, 3).
+  MeshAnalysis Analyze(const at::Tensor& points);
+
+  /// Skinning network F^S: weights (B, N, K), rows summing to 1 (softmax), column k for
+  /// bone k (joint k -> its primary child).
+  at::Tensor Skin(const MeshAnalysis& mesh);
+
+  /// Refinement F^R: offsets dV (B, N, 3) for the coarse LBS result `coarse` (B, N, 3)
+  /// of `source`; the last layer starts at zero, so an untrained refiner is the identity.
+  at::Tensor Refine(const MeshAnalysis& source, const at::Tensor& coarse);
+
+  const KinematicTree& tree() const { return tree_; }
+  const PoseTransferNetOptions& options() const { return options_; }
+
+ private:
+  const KinematicTree& tree_;
+  PoseTransferNetOptions options_;
+  torch::nn::Sequential local_{nullptr}, global_{nullptr}, keypoint_head_{nullptr},
+      twist_head_{nullptr}, skin_head_{nullptr}, refine_head_{nullptr};
+};
+TORCH_MODULE(PoseTransferNet);
+
+/// Distances (B, N, K) from points (B, N, 3) to the K bone segments of `tree` given its
+/// joints (B, K, 3): bone k runs from joint k to its primary child, or for a leaf along
+/// its parent's bone by 60% of that bone's length.
+at::Tensor BoneDistances(const KinematicTree& tree, const at::Tensor& points,
+                         const at::Tensor& joints);
+
+}  // namespace posetransfer::pipeline
+
+#endif  // POSETRANSFER_PIPELINE_MODEL_POSE_TRANSFER_NET_H_

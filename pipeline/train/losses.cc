@@ -1,0 +1,98 @@
+#include "pipeline/train/losses.h"
+
+#include <ATen/ATen.h>
+
+#include "pipeline/model/transfer.h"
+
+namespace posetransfer::pipeline {
+namespace {
+
+// Pairs of neighbouring points (B, P, 8) by Euclidean distance, for the edge term.
+at::Tensor NearestNeighbours(const at::Tensor& points, int64_t k) {
+  const at::Tensor d = at::cdist(points, points);
+  return std::get<1>(d.topk(k + 1, /*dim=*/-1, /*largest=*/false)).narrow(-1, 1, k);
+}
+
+// Lengths (B, P, k) of the edges from each point to its neighbours.
+at::Tensor EdgeLengths(const at::Tensor& points, const at::Tensor& neighbours) {
+  const int64_t b = points.size(0), p = points.size(1), k = neighbours.size(-1);
+  const at::Tensor gathered =
+      points.gather(1, neighbours.reshape({b, p * k, 1}).expand({b, p * k, 3})).view({b, p, k, 3});
+  return (gathered - points.unsqueeze(2)).square().sum(-1).clamp_min(1e-12).sqrt();
+}
+
+at::Tensor ToWorld(const TrainingBatch& batch, int role, const at::Tensor& canonical) {
+  return canonical * batch.scale[role] + batch.center[role];
+}
+
+// Re-canonicalises a generated shape (B, N, 3) so the networks see it like any input.
+at::Tensor Canonical(const at::Tensor& points) {
+  const at::Tensor lo = std::get<0>(points.min(1, true)), hi = std::get<0>(points.max(1, true));
+  const at::Tensor scale = std::get<0>((hi - lo).max(-1, true)).detach();
+  return (points - 0.5 * (lo + hi).detach()) / scale;
+}
+
+}  // namespace
+
+at::Tensor GmmPseudoLabels(const KinematicTree& tree, const at::Tensor& points,
+                           const at::Tensor& joints, double temperature) {
+  const at::Tensor d = BoneDistances(tree, points, joints);  // (B, N, K)
+  const at::Tensor nearest = at::one_hot(d.argmin(-1), tree.num_joints()).to(d.scalar_type());
+  const at::Tensor radius =
+      ((d * nearest).sum(1) / nearest.sum(1).clamp_min(1.0)).clamp_min(0.01).unsqueeze(1);
+  return at::softmax(-temperature * d / radius, -1).detach();
+}
+
+at::Tensor CenteredSquaredError(const at::Tensor& a, const at::Tensor& b) {
+  return ((a - a.mean(1, true)) - (b - b.mean(1, true))).square().mean();
+}
+
+StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
+                         const LossWeights& weights) {
+  enum { A = 0, B = 1, C = 2, D = 3 };
+  MeshAnalysis analysis[4];
+  for (int r = 0; r < 4; ++r) analysis[r] = net->Analyze(batch.points[r]);
+  StepLosses l;
+  l.keypoint = at::zeros({}, batch.points[A].options());
+  for (int r = 0; r < 4; ++r) {
+    l.keypoint = l.keypoint + (analysis[r].keypoints - batch.keypoints[r]).square().sum(-1).mean() / 4;
+  }
+  const KinematicTree& tree = net->tree();
+  const at::Tensor weights_a = net->Skin(analysis[A]);
+  const at::Tensor weights_d = net->Skin(analysis[D]);
+  l.skin = 0.5 * ((weights_a - GmmPseudoLabels(tree, batch.points[A], batch.keypoints[A],
+                                                weights.gmm_temperature))
+                      .square()
+                      .mean() +
+                  (weights_d - GmmPseudoLabels(tree, batch.points[D], batch.keypoints[D],
+                                               weights.gmm_temperature))
+                      .square()
+                      .mean());
+
+  // Main transfer: identity 1 into identity 2's pose (no truth exists for it).
+  const TransferResult main = TransferPose(net, analysis[A], analysis[C], weights_a);
+  // Cycle: identity 2 (pose d) into the pose of the result must give back C.
+  const MeshAnalysis generated = net->Analyze(Canonical(main.refined));
+  const TransferResult cycle = TransferPose(net, analysis[D], generated, weights_d);
+  // Self: identity 1 into its own other pose must give that pose.
+  const TransferResult self = TransferPose(net, analysis[A], analysis[B], weights_a);
+
+  const at::Tensor scale_c = batch.scale[C].square().mean();
+  const at::Tensor scale_b = batch.scale[B].square().mean();
+  l.cycle = CenteredSquaredError(ToWorld(batch, D, cycle.refined), batch.world[C]) / scale_c;
+  l.self = CenteredSquaredError(ToWorld(batch, A, self.refined), batch.world[B]) / scale_b;
+
+  const at::Tensor knn_a = NearestNeighbours(batch.points[A], 8);
+  const at::Tensor knn_d = NearestNeighbours(batch.points[D], 8);
+  const at::Tensor rest_a = EdgeLengths(batch.points[A], knn_a);
+  const at::Tensor rest_d = EdgeLengths(batch.points[D], knn_d);
+  l.edge = ((EdgeLengths(main.refined, knn_a) - rest_a).square().mean() +
+            (EdgeLengths(self.refined, knn_a) - rest_a).square().mean() +
+            (EdgeLengths(cycle.refined, knn_d) - rest_d).square().mean()) /
+           3;
+  l.total = weights.keypoint * l.keypoint + weights.skin * l.skin + weights.cycle * l.cycle +
+            weights.self * l.self + weights.edge * l.edge;
+  return l;
+}
+
+}  // namespace posetransfer::pipeline

@@ -1,0 +1,44 @@
+// The weakly supervised training signal of DESIGN.md §2 item 6 for one batch of
+// quadruples: keypoints, GMM pseudo skinning labels, cycle, self and edge terms.
+#ifndef POSETRANSFER_PIPELINE_TRAIN_LOSSES_H_
+#define POSETRANSFER_PIPELINE_TRAIN_LOSSES_H_
+
+#include <ATen/core/Tensor.h>
+
+#include "pipeline/model/pose_transfer_net.h"
+#include "pipeline/train/training_set.h"
+
+namespace posetransfer::pipeline {
+
+struct LossWeights {
+  double keypoint = 2.0;
+  double skin = 0.4;
+  double cycle = 1.0;
+  double self = 1.0;
+  double edge = 0.0005;
+  /// Sharpness T of the GMM pseudo labels softmax_k(-T d_ik / r_k).
+  double gmm_temperature = 3.0;
+};
+
+struct StepLosses {
+  at::Tensor total, keypoint, skin, cycle, self, edge;
+};
+
+/// GMM pseudo skinning labels (B, N, K) for points (B, N, 3) and labelled joints
+/// (B, K, 3): w_ik = softmax_k(-T d_ik / r_k), d_ik the distance to bone k's segment and
+/// r_k that bone's radius, the mean distance of the points nearest to it. Rows sum to 1.
+at::Tensor GmmPseudoLabels(const KinematicTree& tree, const at::Tensor& points,
+                           const at::Tensor& joints, double temperature);
+
+/// Mean squared difference of two point sets (B, N, 3) in corresponding order after each
+/// is centred on its centroid (a smooth PMD).
+at::Tensor CenteredSquaredError(const at::Tensor& a, const at::Tensor& b);
+
+/// Runs the three transfers (main F(A, C), cycle F(D, F(A, C)) ~ C, self F(A, B) ~ B)
+/// and combines the losses. Only labels and same-identity meshes are compared.
+StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
+                         const LossWeights& weights);
+
+}  // namespace posetransfer::pipeline
+
+#endif  // POSETRANSFER_PIPELINE_TRAIN_LOSSES_H_

@@ -1,0 +1,295 @@
+#include "pipeline/train/trainer.h"
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <ATen/Parallel.h>
+#include <nlohmann/json.hpp>
+#include <torch/optim/adamw.h>
+#include <torch/serialize.h>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "pipeline/codec/mesh_file.h"
+#include "pipeline/common/file_io.h"
+#include "pipeline/common/status_macros.h"
+#include "pipeline/eval/pair_list.h"
+#include "pipeline/geometry/canonical_frame.h"
+#include "pipeline/geometry/pose_metrics.h"
+#include "pipeline/model/transfer.h"
+#include "pipeline/render/plot.h"
+#include "pipeline/skeleton/standard_trees.h"
+
+namespace posetransfer::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+
+at::Tensor PointsTensor(const Vertices& V) {
+  return at::from_blob(const_cast<float*>(V.data()), {1, V.rows(), 3}, at::kFloat).clone();
+}
+
+std::string SaveRng(const std::mt19937_64& rng) {
+  std::ostringstream s;
+  s << rng;
+  return s.str();
+}
+
+at::Tensor StringTensor(const std::string& s) {
+  return at::from_blob(const_cast<char*>(s.data()), {static_cast<int64_t>(s.size())}, at::kByte)
+      .clone();
+}
+std::string TensorString(const at::Tensor& t) {
+  const at::Tensor c = t.contiguous();
+  return std::string(reinterpret_cast<const char*>(c.data_ptr<uint8_t>()), c.numel());
+}
+
+}  // namespace
+
+absl::Status TrainConfig::Validate() const {
+  if (data.empty()) return absl::InvalidArgumentError("data: the synth data set is required");
+  if (species != "humanoid" && species != "quadruped") {
+    return absl::InvalidArgumentError("species must be humanoid or quadruped");
+  }
+  if (steps < 1 || batch < 1 || points < 16 || learning_rate <= 0 || log_every < 1 ||
+      checkpoint_every < 1 || validate_every < 1 || validation_pairs < 0) {
+    return absl::InvalidArgumentError(
+        "steps, batch, points (>= 16), learning_rate and the intervals must be positive");
+  }
+  return absl::OkStatus();
+}
+
+std::string TrainConfig::ToJson() const {
+  nlohmann::json j = {{"preset", preset},
+                      {"data", data},
+                      {"species", species},
+                      {"name", name},
+                      {"steps", steps},
+                      {"batch", batch},
+                      {"points", points},
+                      {"learning_rate", learning_rate},
+                      {"weight_decay", weight_decay},
+                      {"milestones", milestones},
+                      {"seed", seed},
+                      {"network",
+                       {{"local_width", net.local_width},
+                        {"global_width", net.global_width},
+                        {"hidden_width", net.hidden_width}}},
+                      {"loss",
+                       {{"keypoint", loss.keypoint},
+                        {"skin", loss.skin},
+                        {"cycle", loss.cycle},
+                        {"self", loss.self},
+                        {"edge", loss.edge},
+                        {"gmm_temperature", loss.gmm_temperature}}},
+                      {"augment",
+                       {{"max_anisotropy", augment.max_anisotropy},
+                        {"noise", augment.noise},
+                        {"random_yaw", augment.random_yaw}}}};
+  return j.dump();
+}
+
+absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
+  TrainConfig c;
+  c.preset = preset;
+  if (preset == "quick") {
+    c.steps = 200;
+    c.batch = 2;
+    c.points = 384;
+    c.net = {32, 128, 64};
+    c.checkpoint_every = 50;
+    c.validate_every = 100;
+    c.validation_pairs = 4;
+  } else if (preset == "default") {
+    c.steps = 6000;
+    c.batch = 4;
+    c.points = 1024;
+    c.checkpoint_every = 200;
+    c.validate_every = 1000;
+    c.validation_pairs = 16;
+  } else {
+    return absl::NotFoundError(absl::StrCat("unknown preset '", preset, "' (quick, default)"));
+  }
+  for (double f : {0.5, 0.7, 0.85, 0.95}) c.milestones.push_back(static_cast<int64_t>(f * c.steps));
+  return c;
+}
+
+absl::StatusOr<double> ValidationPmd(PoseTransferNet& net, const std::string& root,
+                                     const std::string& list, int count) {
+  PT_ASSIGN_OR_RETURN(const std::vector<PairEntry> pairs, ReadPairList(root, list));
+  torch::NoGradGuard no_grad;
+  const bool was_training = net->is_training();
+  net->eval();
+  double sum = 0;
+  int n = 0;
+  for (const PairEntry& p : pairs) {
+    if (n >= count) break;
+    PT_ASSIGN_OR_RETURN(const AttributedMesh s, ReadMeshFile(p.source + ".drc"));
+    PT_ASSIGN_OR_RETURN(const AttributedMesh t, ReadMeshFile(p.target + ".drc"));
+    PT_ASSIGN_OR_RETURN(const AttributedMesh g, ReadMeshFile(p.truth + ".drc"));
+    PT_ASSIGN_OR_RETURN(const CanonicalFrame fs_, FitCanonicalFrame(s.mesh.V, UpAxis::kPlusY));
+    PT_ASSIGN_OR_RETURN(const CanonicalFrame ft, FitCanonicalFrame(t.mesh.V, UpAxis::kPlusY));
+    const MeshAnalysis a = net->Analyze(PointsTensor(ToCanonical(s.mesh.V, fs_)));
+    const MeshAnalysis b = net->Analyze(PointsTensor(ToCanonical(t.mesh.V, ft)));
+    const at::Tensor out = TransferPose(net, a, b, at::Tensor()).refined.squeeze(0).contiguous();
+    const Vertices V = FromCanonical(
+        Eigen::Map<const Vertices>(out.data_ptr<float>(), out.size(0), 3), fs_);
+    PT_ASSIGN_OR_RETURN(const double pmd, PointwiseMeshDistance(V, g.mesh.V));
+    sum += pmd * kMetricReportScale;
+    ++n;
+  }
+  if (was_training) net->train();
+  if (n == 0) return absl::NotFoundError(absl::StrCat("no validation pairs in ", list));
+  return sum / n;
+}
+
+absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
+                                     const std::function<void(const std::string&)>& progress) {
+  TrainConfig config = input;
+  PT_RETURN_IF_ERROR(config.Validate());
+  if (config.name.empty()) config.name = config.species;
+  if (config.work_dir.empty()) config.work_dir = "work/" + config.name;
+  auto say = [&](const std::string& line) {
+    if (progress) progress(line);
+  };
+  at::set_num_threads(config.threads > 0 ? config.threads
+                                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  at::manual_seed(config.seed);
+  PT_ASSIGN_OR_RETURN(const TrainingSet set, TrainingSet::Load(config.data, config.species));
+  PT_ASSIGN_OR_RETURN(const KinematicTree* tree, StandardTree(set.tree));
+  say(absl::StrFormat("training %s on %d %s identities (%s)", config.name,
+                      set.identities.size(), config.species, set.tree));
+
+  PoseTransferNet net(*tree, config.net);
+  auto make_optimizer = [&] {
+    return std::make_unique<torch::optim::AdamW>(
+        net->parameters(),
+        torch::optim::AdamWOptions(config.learning_rate).weight_decay(config.weight_decay));
+  };
+  std::unique_ptr<torch::optim::AdamW> optimizer = make_optimizer();
+  std::mt19937_64 rng(config.seed);
+  int64_t step = 0;
+  std::error_code error;
+  fs::create_directories(config.work_dir, error);
+  const std::string checkpoint = config.work_dir + "/checkpoint.pt";
+  const std::string config_json = config.ToJson();
+  if (fs::exists(checkpoint)) {
+    try {
+      torch::serialize::InputArchive archive;
+      archive.load_from(checkpoint);
+      at::Tensor saved_config, saved_step, saved_rng;
+      archive.read("config", saved_config);
+      if (TensorString(saved_config) == config_json) {
+        net->load(archive);
+        torch::serialize::InputArchive optimizer_archive;
+        archive.read("optimizer", optimizer_archive);
+        optimizer->load(optimizer_archive);
+        archive.read("step", saved_step);
+        archive.read("rng", saved_rng);
+        step = saved_step.item<int64_t>();
+        std::istringstream(TensorString(saved_rng)) >> rng;
+        say(absl::StrCat("resumed from ", checkpoint, " at step ", step));
+      } else {
+        say(absl::StrCat(checkpoint, " belongs to another configuration; starting afresh"));
+      }
+    } catch (const std::exception& e) {
+      say(absl::StrCat("ignoring unreadable checkpoint ", checkpoint, ": ", e.what()));
+      at::manual_seed(config.seed);
+      net = PoseTransferNet(*tree, config.net);
+      optimizer = make_optimizer();
+      rng.seed(config.seed);
+      step = 0;
+    }
+  }
+  auto save_checkpoint = [&]() -> absl::Status {
+    try {
+      torch::serialize::OutputArchive archive;
+      net->save(archive);
+      torch::serialize::OutputArchive optimizer_archive;
+      optimizer->save(optimizer_archive);
+      archive.write("optimizer", optimizer_archive);
+      archive.write("config", StringTensor(config_json));
+      archive.write("step", at::tensor(step, at::kLong));
+      archive.write("rng", StringTensor(SaveRng(rng)));
+      archive.save_to(checkpoint + ".tmp");
+    } catch (const std::exception& e) {
+      return absl::InternalError(absl::StrCat("checkpoint: ", e.what()));
+    }
+    fs::rename(checkpoint + ".tmp", checkpoint, error);
+    return error ? absl::InternalError("cannot move the checkpoint into place") : absl::OkStatus();
+  };
+
+  const std::string csv_path = config.work_dir + "/log.csv";
+  std::ofstream csv(csv_path, step == 0 ? std::ios::trunc : std::ios::app);
+  if (step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,lr,steps_per_s,val_pmd\n";
+  std::vector<std::vector<double>> curves(5);
+  std::vector<double> curve_steps;
+  const std::string list = config.species;
+  double last_val = -1;
+  auto start = std::chrono::steady_clock::now();
+  const int64_t first_step = step;
+  while (step < config.steps) {
+    double lr = config.learning_rate;
+    for (int64_t m : config.milestones) {
+      if (step >= m) lr *= 0.3;
+    }
+    for (auto& group : optimizer->param_groups()) {
+      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+    }
+    const TrainingBatch batch = SampleBatch(set, config.batch, config.points, config.augment, rng);
+    const StepLosses l = ComputeLosses(net, batch, config.loss);
+    optimizer->zero_grad();
+    l.total.backward();
+    torch::nn::utils::clip_grad_norm_(net->parameters(), 1.0);
+    optimizer->step();
+    ++step;
+    if (step % config.validate_every == 0 || step == config.steps) {
+      absl::StatusOr<double> val = ValidationPmd(net, config.data, list, config.validation_pairs);
+      last_val = val.ok() ? *val : -1;
+    }
+    if (step % config.log_every == 0 || step == config.steps) {
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double rate = (step - first_step) / std::max(seconds, 1e-9);
+      const double eta = (config.steps - step) / std::max(rate, 1e-9);
+      const double values[] = {l.total.item<double>(), l.keypoint.item<double>(), l.skin.item<double>(),
+                               l.cycle.item<double>(), l.self.item<double>(), l.edge.item<double>()};
+      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.3g,%.3f,%s\n", step, values[0],
+                             values[1], values[2], values[3], values[4], values[5], lr, rate,
+                             last_val >= 0 ? absl::StrFormat("%.3f", last_val) : "")
+          << std::flush;
+      curve_steps.push_back(static_cast<double>(step));
+      for (int c = 0; c < 5; ++c) curves[c].push_back(values[c]);
+      say(absl::StrFormat(
+          "step %d/%d  loss %.4g (kp %.3g skin %.3g cycle %.3g self %.3g)  %.2f steps/s  ETA %.0f s%s",
+          step, config.steps, values[0], values[1], values[2], values[3], values[4], rate, eta,
+          last_val >= 0 ? absl::StrFormat("  val PMD %.2f", last_val) : ""));
+    }
+    if (step % config.checkpoint_every == 0) PT_RETURN_IF_ERROR(save_checkpoint());
+  }
+  PT_RETURN_IF_ERROR(save_checkpoint());
+  if (!curve_steps.empty()) {
+    (void)WriteLossCurvePng(config.work_dir + "/loss_curve.png", curve_steps, curves,
+                            {"total", "keypoint", "skin", "cycle", "self"});
+  }
+
+  PT_ASSIGN_OR_RETURN(const double val_pmd,
+                      ValidationPmd(net, config.data, list, std::max(config.validation_pairs, 1)));
+  nlohmann::json metrics = {{"validation_pmd", val_pmd}, {"validation_list", list},
+                            {"validation_pairs", config.validation_pairs}, {"steps", step}};
+  nlohmann::json training = nlohmann::json::parse(config_json);
+  training["command"] = absl::StrFormat(
+      "posetransfer-train --preset %s --data %s --species %s --name %s --seed %d", config.preset,
+      config.data, config.species, config.name, config.seed);
+  net->eval();
+  PT_ASSIGN_OR_RETURN(PublishedModel published,
+                      PublishModelVersion(config.model_root, config.name, net, training.dump(),
+                                          metrics.dump()));
+  say(absl::StrFormat("published %s (validation PMD %.3f)", published.directory, val_pmd));
+  return published;
+}
+
+}  // namespace posetransfer::pipeline

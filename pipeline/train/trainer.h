@@ -1,0 +1,65 @@
+// posetransfer-train's loop: AdamW with a multi-step decay over the weak losses, CSV
+// log, resumable checkpoints, validation PMD on held-out identities, a loss-curve PNG and
+// publication of the result into the model repository.
+#ifndef POSETRANSFER_PIPELINE_TRAIN_TRAINER_H_
+#define POSETRANSFER_PIPELINE_TRAIN_TRAINER_H_
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "pipeline/model/model_repository.h"
+#include "pipeline/model/pose_transfer_net.h"
+#include "pipeline/train/losses.h"
+#include "pipeline/train/training_set.h"
+
+namespace posetransfer::pipeline {
+
+struct TrainConfig {
+  std::string preset = "default";
+  std::string data;               // posetransfer-synth root
+  std::string species = "humanoid";
+  std::string model_root = "models";
+  std::string name;               // model name; defaults to the species
+  std::string work_dir;           // checkpoints, CSV, PNG; defaults to work/<name>
+  int64_t steps = 1000;
+  int batch = 4;
+  int points = 1024;
+  double learning_rate = 1e-3;
+  double weight_decay = 1e-4;
+  std::vector<int64_t> milestones;  // learning rate x0.3 at each
+  int log_every = 10;
+  int checkpoint_every = 100;
+  int validate_every = 500;
+  int validation_pairs = 16;
+  uint64_t seed = 1;
+  int threads = 0;
+  PoseTransferNetOptions net;
+  LossWeights loss;
+  AugmentOptions augment;
+
+  /// InvalidArgument naming the first bad field.
+  absl::Status Validate() const;
+  /// The whole configuration as a JSON object (stored in checkpoints and manifests).
+  std::string ToJson() const;
+};
+
+/// "quick" (under 3 minutes here, used by tests) or "default" (a shipped model, at most
+/// 90 minutes here); NotFound for other names.
+absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset);
+
+/// Trains (resuming from work_dir/checkpoint.pt when it exists and matches the
+/// configuration), then publishes a version. `progress` gets one line per log step.
+absl::StatusOr<PublishedModel> Train(const TrainConfig& config,
+                                     const std::function<void(const std::string&)>& progress);
+
+/// Mean PMD (x1e-4) of `net` over the first `count` pairs of ROOT/test/LIST.json at full
+/// resolution.
+absl::StatusOr<double> ValidationPmd(PoseTransferNet& net, const std::string& root,
+                                     const std::string& list, int count);
+
+}  // namespace posetransfer::pipeline
+
+#endif  // POSETRANSFER_PIPELINE_TRAIN_TRAINER_H_

@@ -1,0 +1,135 @@
+#include "pipeline/train/training_set.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <numeric>
+
+#include <ATen/ATen.h>
+#include <Eigen/Geometry>
+
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "pipeline/codec/mesh_file.h"
+#include "pipeline/common/status_macros.h"
+
+namespace posetransfer::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+
+at::Tensor ToTensor(const Eigen::MatrixXf& m) {
+  return at::from_blob(const_cast<float*>(m.data()), {m.cols(), m.rows()}, at::kFloat)
+      .t()
+      .clone();
+}
+
+}  // namespace
+
+absl::StatusOr<TrainingSet> TrainingSet::Load(const std::string& root,
+                                              const std::string& species) {
+  TrainingSet set;
+  const fs::path train = fs::path(root) / "train";
+  if (!fs::is_directory(train)) {
+    return absl::NotFoundError(absl::StrCat("no training meshes under ", train.string()));
+  }
+  std::vector<fs::path> dirs;
+  for (const auto& entry : fs::directory_iterator(train)) {
+    if (entry.is_directory()) dirs.push_back(entry.path());
+  }
+  std::sort(dirs.begin(), dirs.end());
+  for (const fs::path& dir : dirs) {
+    std::vector<std::string> bases;
+    for (const auto& entry : fs::directory_iterator(dir)) {
+      if (entry.path().extension() == ".drc") {
+        bases.push_back((entry.path().parent_path() / entry.path().stem()).string());
+      }
+    }
+    std::sort(bases.begin(), bases.end());
+    TrainingIdentity identity;
+    for (const std::string& base : bases) {
+      PT_ASSIGN_OR_RETURN(MeshLabels labels, ReadMeshLabels(base));
+      if (labels.species != species) break;
+      PT_ASSIGN_OR_RETURN(AttributedMesh mesh, ReadMeshFile(base + ".drc"));
+      if (!identity.poses.empty() && mesh.mesh.num_vertices() != identity.poses[0].rows()) {
+        return absl::DataLossError(absl::StrCat(base, ": vertex count differs within identity"));
+      }
+      identity.id = labels.identity;
+      set.tree = labels.tree;
+      identity.poses.push_back(std::move(mesh.mesh.V));
+      identity.keypoints.push_back(std::move(labels.keypoints));
+    }
+    if (identity.poses.size() >= 2) set.identities.push_back(std::move(identity));
+  }
+  if (set.identities.size() < 2) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "need at least two ", species, " training identities with two poses each in ", root));
+  }
+  return set;
+}
+
+TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
+                          const AugmentOptions& augment, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<float> gauss(0.0f, 1.0f);
+  const int k = static_cast<int>(set.identities[0].keypoints[0].rows());
+  std::vector<at::Tensor> pts[4], kps[4], world[4], center[4], scale[4];
+  for (int b = 0; b < batch; ++b) {
+    const size_t n_id = set.identities.size();
+    const size_t i1 = static_cast<size_t>(u(rng) * n_id) % n_id;
+    size_t i2 = static_cast<size_t>(u(rng) * (n_id - 1)) % (n_id - 1);
+    if (i2 >= i1) ++i2;
+    for (int side = 0; side < 2; ++side) {
+      const TrainingIdentity& id = set.identities[side == 0 ? i1 : i2];
+      const size_t n_pose = id.poses.size();
+      const size_t p0 = static_cast<size_t>(u(rng) * n_pose) % n_pose;
+      size_t p1 = static_cast<size_t>(u(rng) * (n_pose - 1)) % (n_pose - 1);
+      if (p1 >= p0) ++p1;
+      // One vertex subset per identity (sampled with replacement when the mesh is small).
+      const int64_t nv = id.poses[0].rows();
+      std::vector<int> subset(static_cast<size_t>(points));
+      if (nv >= points) {
+        std::vector<int> all(static_cast<size_t>(nv));
+        std::iota(all.begin(), all.end(), 0);
+        std::shuffle(all.begin(), all.end(), rng);
+        std::copy(all.begin(), all.begin() + points, subset.begin());
+      } else {
+        for (int& s : subset) s = static_cast<int>(u(rng) * nv) % nv;
+      }
+      const Eigen::Vector3f aniso(1 + augment.max_anisotropy * (2 * u(rng) - 1),
+                                  1 + augment.max_anisotropy * (2 * u(rng) - 1),
+                                  1 + augment.max_anisotropy * (2 * u(rng) - 1));
+      for (int pose = 0; pose < 2; ++pose) {
+        const int role = side * 2 + pose;
+        const size_t p = pose == 0 ? p0 : p1;
+        const float yaw = augment.random_yaw ? static_cast<float>(2 * M_PI * u(rng)) : 0.0f;
+        const Eigen::Matrix3f R =
+            Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY()).toRotationMatrix() *
+            aniso.asDiagonal();
+        Eigen::MatrixXf V(points, 3);
+        for (int i = 0; i < points; ++i) V.row(i) = (R * id.poses[p].row(subset[i]).transpose()).transpose();
+        const Eigen::MatrixXf K = (id.keypoints[p].cast<float>() * R.transpose());
+        const Eigen::RowVector3f lo = V.colwise().minCoeff(), hi = V.colwise().maxCoeff();
+        const Eigen::RowVector3f c = 0.5f * (lo + hi);
+        const float s = (hi - lo).maxCoeff();
+        Eigen::MatrixXf noisy = V;
+        for (int i = 0; i < noisy.size(); ++i) noisy.data()[i] += augment.noise * s * gauss(rng);
+        world[role].push_back(ToTensor(V));
+        pts[role].push_back(ToTensor((noisy.rowwise() - c) / s));
+        kps[role].push_back(ToTensor((K.rowwise() - c) / s));
+        center[role].push_back(ToTensor(c).view({1, 3}));
+        scale[role].push_back(at::full({1, 1}, s));
+      }
+    }
+  }
+  TrainingBatch out;
+  for (int r = 0; r < 4; ++r) {
+    out.points[r] = at::stack(pts[r]);
+    out.keypoints[r] = at::stack(kps[r]).view({batch, k, 3});
+    out.world[r] = at::stack(world[r]);
+    out.center[r] = at::stack(center[r]);
+    out.scale[r] = at::stack(scale[r]);
+  }
+  return out;
+}
+
+}  // namespace posetransfer::pipeline

@@ -1,0 +1,57 @@
+// The weakly supervised training data: posed meshes with keypoint labels and identity
+// ids, nothing else (no rotations, no cross-identity truth), and the sampling of
+// training quadruples (two poses of each of two identities).
+#ifndef POSETRANSFER_PIPELINE_TRAIN_TRAINING_SET_H_
+#define POSETRANSFER_PIPELINE_TRAIN_TRAINING_SET_H_
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include <ATen/core/Tensor.h>
+
+#include "absl/status/statusor.h"
+#include "pipeline/data/mesh_record.h"
+#include "pipeline/geometry/mesh.h"
+
+namespace posetransfer::pipeline {
+
+struct TrainingIdentity {
+  std::string id;
+  std::vector<Vertices> poses;     // each #V by 3, metres, one shared vertex order
+  std::vector<Keypoints> keypoints;  // K by 3 per pose
+};
+
+struct TrainingSet {
+  std::string tree;  // e.g. "humanoid-24"
+  std::vector<TrainingIdentity> identities;
+
+  /// Reads ROOT/train/<id>/NNNN.drc and the keypoints and identity of each sidecar, for
+  /// the identities of `species` ("humanoid" or "quadruped"). Needs two identities with
+  /// two poses each at least.
+  static absl::StatusOr<TrainingSet> Load(const std::string& root, const std::string& species);
+};
+
+struct AugmentOptions {
+  double max_anisotropy = 0.1;  // per-axis scale in [1 - a, 1 + a], per identity
+  double noise = 0.002;         // Gaussian input noise, fraction of the mesh extent
+  bool random_yaw = true;       // rotate each mesh about +Y
+};
+
+/// One batch of quadruples. Role r: 0 = A (identity 1, pose a: the source), 1 = B
+/// (identity 1, pose b), 2 = C (identity 2, pose c: the target), 3 = D (identity 2,
+/// pose d). Identity 1's two meshes share one random vertex subset, and so do identity 2's.
+struct TrainingBatch {
+  at::Tensor points[4];     // (B, P, 3) canonical network input (with noise)
+  at::Tensor keypoints[4];  // (B, K, 3) canonical keypoint labels
+  at::Tensor world[4];      // (B, P, 3) metres, without noise (loss targets)
+  at::Tensor center[4];     // (B, 1, 3) canonical frame: world = canonical * scale + center
+  at::Tensor scale[4];      // (B, 1, 1)
+};
+
+TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
+                          const AugmentOptions& augment, std::mt19937_64& rng);
+
+}  // namespace posetransfer::pipeline
+
+#endif  // POSETRANSFER_PIPELINE_TRAIN_TRAINING_SET_H_

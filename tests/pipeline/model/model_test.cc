@@ -1,0 +1,161 @@
+// The learned pipeline's building blocks: pseudo labels, gradients through every network,
+// the model repository and the inference runner.
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include <ATen/ATen.h>
+#include <gtest/gtest.h>
+#include <torch/nn.h>
+#include <torch/optim/sgd.h>
+
+#include "pipeline/inference/pose_transfer_runner.h"
+#include "pipeline/model/model_repository.h"
+#include "pipeline/model/pose_transfer_net.h"
+#include "pipeline/skeleton/standard_trees.h"
+#include "pipeline/synth/character.h"
+#include "pipeline/synth/pose_mesh.h"
+#include "pipeline/synth/poses.h"
+#include "pipeline/train/losses.h"
+#include "pipeline/train/training_set.h"
+#include "tests/testing/status_matchers.h"
+
+namespace posetransfer::pipeline {
+namespace {
+
+using ::posetransfer::testing::StatusIs;
+
+// Two humanoid identities with three poses each, posed by the generator.
+TrainingSet SmallTrainingSet() {
+  TrainingSet set;
+  set.tree = "humanoid-24";
+  const KinematicTree& tree = Humanoid24Tree();
+  std::mt19937_64 rng(3);
+  for (int i = 0; i < 2; ++i) {
+    const synth::Character c = synth::BuildCharacter(tree, "t", 40 + i);
+    TrainingIdentity id;
+    id.id = "t" + std::to_string(i);
+    for (int p = 0; p < 3; ++p) {
+      const synth::PosedMesh posed = synth::PoseRestMesh(
+          tree, c.rest_joints, c.train.mesh.V, c.train.weights, synth::SamplePose(tree, rng));
+      id.poses.push_back(posed.V);
+      id.keypoints.push_back(posed.joints);
+    }
+    set.identities.push_back(std::move(id));
+  }
+  return set;
+}
+
+std::string TempDir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("pt_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  return dir.string();
+}
+
+TEST(GmmPseudoLabels, RowsSumToOneAndFavourTheNearestBone) {
+  const KinematicTree& tree = Humanoid24Tree();
+  at::Generator gen = at::detail::createCPUGenerator(1);
+  const at::Tensor joints = at::randn({2, 24, 3}, gen);
+  const at::Tensor points = at::randn({2, 300, 3}, gen);
+  const at::Tensor w = GmmPseudoLabels(tree, points, joints, 3.0);
+  EXPECT_LT((w.sum(-1) - 1).abs().max().item<float>(), 1e-5f);
+  EXPECT_GE(w.min().item<float>(), 0.0f);
+  const at::Tensor nearest = BoneDistances(tree, points, joints).argmin(-1);
+  // The nearest bone has the largest weight wherever its radius is not unusually large;
+  // most points agree.
+  EXPECT_GT((w.argmax(-1) == nearest).to(at::kFloat).mean().item<float>(), 0.5f);
+}
+
+TEST(Losses, GradientsReachEveryNetwork) {
+  const TrainingSet set = SmallTrainingSet();
+  std::mt19937_64 rng(1);
+  const TrainingBatch batch = SampleBatch(set, 2, 128, {}, rng);
+  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+  torch::optim::SGD sgd(net->parameters(), 0.01);
+  // The refiner's last layer starts at zero, so its inner layers see gradient from the
+  // second step on: take one step first.
+  for (int step = 0; step < 2; ++step) {
+    sgd.zero_grad();
+    const StepLosses l = ComputeLosses(net, batch, {});
+    ASSERT_TRUE(std::isfinite(l.total.item<double>()));
+    l.total.backward();
+    if (step == 0) sgd.step();
+  }
+  for (const auto& named : net->named_children()) {
+    double norm = 0;
+    for (const auto& p : named.value()->parameters()) {
+      ASSERT_TRUE(p.grad().defined()) << named.key();
+      norm += p.grad().abs().sum().item<double>();
+    }
+    EXPECT_GT(norm, 0.0) << named.key();
+  }
+}
+
+TEST(Losses, CenteredErrorIgnoresTranslationOnly) {
+  // The self and cycle terms compare shapes up to translation (the root may move).
+  const at::Tensor a = at::randn({2, 50, 3});
+  EXPECT_NEAR(CenteredSquaredError(a + 3.0, a).item<float>(), 0.0f, 1e-10f);
+  EXPECT_GT(CenteredSquaredError(a * 1.1, a).item<float>(), 1e-4f);
+}
+
+TEST(ModelRepository, PublishLoadAndRefuseDamage) {
+  const std::string root = TempDir("repo");
+  PoseTransferNet net(Quadruped26Tree(), PoseTransferNetOptions{16, 32, 32});
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v1,
+                          PublishModelVersion(root, "quadruped", net, "{}", "{\"x\": 1}"));
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v2,
+                          PublishModelVersion(root, "quadruped", net, "{}", "{}"));
+  EXPECT_EQ(v1.version, 1);
+  EXPECT_EQ(v2.version, 2);
+  PT_ASSERT_OK_AND_ASSIGN(LoadedModel loaded, LoadModelVersion(v1.directory));
+  EXPECT_EQ(loaded.tree, "quadruped-26");
+  const at::Tensor x = at::randn({1, 40, 3});
+  torch::NoGradGuard no_grad;
+  net->eval();
+  EXPECT_TRUE(at::allclose(net->Analyze(x).keypoints, loaded.net->Analyze(x).keypoints));
+  // No temporary folders are left behind.
+  for (const auto& e : std::filesystem::directory_iterator(root + "/quadruped")) {
+    EXPECT_NE(e.path().filename().string().rfind(".tmp", 0), 0u) << e.path();
+  }
+  {  // a flipped byte in the weights
+    std::fstream f(v2.directory + "/model.pt", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(100);
+    f.put('\x7f');
+  }
+  EXPECT_THAT(LoadModelVersion(v2.directory), StatusIs(absl::StatusCode::kDataLoss));
+  std::filesystem::remove(v1.directory + "/manifest.json");  // half-written version
+  EXPECT_THAT(LoadModelVersion(v1.directory), StatusIs(absl::StatusCode::kNotFound));
+  {  // non-finite weights with a valid checksum
+    PoseTransferNet bad(Quadruped26Tree(), PoseTransferNetOptions{16, 32, 32});
+    bad->parameters()[0].data().fill_(std::nanf(""));
+    PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v3,
+                            PublishModelVersion(root, "quadruped", bad, "{}", "{}"));
+    EXPECT_THAT(LoadModelVersion(v3.directory), StatusIs(absl::StatusCode::kInvalidArgument));
+  }
+  std::filesystem::remove_all(root);
+}
+
+TEST(PoseTransferRunner, TransfersAnyVertexCountAndRefusesBadMeshes) {
+  const std::string root = TempDir("runner");
+  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v, PublishModelVersion(root, "h", net, "{}", "{}"));
+  PT_ASSERT_OK_AND_ASSIGN(auto runner, PoseTransferRunner::Load(v.directory, {.threads = 1}));
+  const synth::Character a = synth::BuildCharacter(Humanoid24Tree(), "a", 1);
+  const synth::Character b = synth::BuildCharacter(Humanoid24Tree(), "b", 2);
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r,
+                          runner->Transfer(a.train.mesh, b.test.mesh, {}));
+  EXPECT_EQ(r.V.rows(), a.train.mesh.num_vertices());
+  EXPECT_TRUE(r.V.allFinite());
+  EXPECT_EQ(r.weights.rows(), a.train.mesh.num_vertices());
+  EXPECT_LT((r.weights.rowwise().sum().array() - 1).abs().maxCoeff(), 1e-4f);
+  EXPECT_EQ(r.local_rotations.size(), 24u);
+  Mesh nan = a.train.mesh;
+  nan.V(0, 0) = std::nanf("");
+  EXPECT_THAT(runner->Transfer(nan, b.test.mesh, {}),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+  std::filesystem::remove_all(root);
+}
+
+}  // namespace
+}  // namespace posetransfer::pipeline
