@@ -75,6 +75,10 @@ absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
 pipeline::TransferMethod ModelMethod(const pipeline::PoseTransferRunner* runner) {
   return [runner](const pipeline::PairInputs& in)
              -> absl::StatusOr<pipeline::TransferOutput> {
+    if (in.tree->name() != runner->tree()) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "the model is for ", runner->tree(), ", the pair is ", in.tree->name()));
+    }
     absl::StatusOr<pipeline::RunnerResult> r =
         runner->Transfer(in.source.mesh, in.target.mesh, {});
     if (!r.ok()) return r.status();
@@ -174,9 +178,9 @@ int Run() {
   const std::string preview = absl::GetFlag(FLAGS_preview);
   if (!preview.empty()) std::filesystem::create_directories(preview);
   nlohmann::json report_json = {{"method", absl::GetFlag(FLAGS_method)}, {"lists", {}}};
-  std::printf("method %s on %s\n%-18s %6s %9s %9s %10s %9s %8s\n",
-              absl::GetFlag(FLAGS_method).c_str(), root.c_str(), "list", "pairs", "PMD", "CD",
-              "kp (mm)", "weights", "failed");
+  std::printf("method %s on %s\n%-18s %6s %9s %9s %10s %9s %8s %8s\n",
+              absl::GetFlag(FLAGS_method).c_str(), root.c_str(), "list", "scored", "PMD", "CD",
+              "kp (mm)", "weights", "failed", "skipped");
   const std::vector<std::string> lists = absl::StrSplit(absl::GetFlag(FLAGS_lists), ',');
   for (const std::string& list : lists) {
     const int preview_count = absl::GetFlag(FLAGS_preview_count);
@@ -191,19 +195,21 @@ int Run() {
       std::fprintf(stderr, "%s\n", r.status().ToString().c_str());
       return 3;
     }
-    std::printf("%-18s %6zu %9.3f %9.3f %10s %9s %8d\n", list.c_str(), r->pairs.size(), r->pmd,
+    std::printf("%-18s %6d %9.3f %9.3f %10s %9s %8d %8d\n", list.c_str(), r->scored, r->pmd,
                 r->cd, Optional(r->keypoint_mm, "%.3f").c_str(),
-                Optional(r->weight_error, "%.4f").c_str(), r->failures);
+                Optional(r->weight_error, "%.4f").c_str(), r->failures, r->skipped);
     nlohmann::json pairs = nlohmann::json::array();
     for (const pipeline::PairScore& p : r->pairs) {
-      nlohmann::json j = {{"pmd", p.pmd}, {"cd", p.cd}, {"failed", p.failed}};
+      nlohmann::json j = {{"pmd", p.pmd}, {"cd", p.cd}, {"failed", p.failed},
+                          {"skipped", p.skipped}};
       if (p.failed) j["error"] = p.error;
       if (p.keypoint_mm) j["keypoint_mm"] = *p.keypoint_mm;
       if (p.weight_error) j["weight_error"] = *p.weight_error;
       pairs.push_back(j);
     }
-    nlohmann::json summary = {{"pairs", r->pairs.size()}, {"pmd", r->pmd}, {"cd", r->cd},
-                              {"failures", r->failures}, {"per_pair", pairs}};
+    nlohmann::json summary = {{"pairs", r->pairs.size()}, {"scored", r->scored},
+                              {"pmd", r->pmd}, {"cd", r->cd}, {"failures", r->failures},
+                              {"skipped", r->skipped}, {"per_pair", pairs}};
     if (r->keypoint_mm) summary["keypoint_mm"] = *r->keypoint_mm;
     if (r->weight_error) summary["weight_error"] = *r->weight_error;
     report_json["lists"][list] = summary;

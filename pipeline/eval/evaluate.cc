@@ -88,7 +88,15 @@ absl::StatusOr<ListReport> EvaluateList(
       continue;
     }
     absl::StatusOr<TransferOutput> out = method(*in);
-    if (!out.ok()) {
+    const int64_t k = in->tree->num_joints();
+    if (out.ok() && ((out->keypoints && out->keypoints->rows() != k) ||
+                     (out->weights && out->weights->cols() != k))) {
+      out = absl::FailedPreconditionError("the method answered for another skeleton");
+    }
+    if (!out.ok() && absl::IsFailedPrecondition(out.status())) {
+      score.skipped = true;
+      ++report.skipped;
+    } else if (!out.ok()) {
       fail(out.status());
     } else {
       absl::StatusOr<double> pmd = PointwiseMeshDistance(out->V, truth->mesh.V);
@@ -118,6 +126,7 @@ absl::StatusOr<ListReport> EvaluateList(
     }
     report.pairs.push_back(score);
   }
+  report.scored = scored;
   if (scored > 0) {
     report.pmd /= scored;
     report.cd /= scored;

@@ -34,10 +34,14 @@ struct TransferOutput {
 using TransferMethod = std::function<absl::StatusOr<TransferOutput>(const PairInputs&)>;
 
 /// "source" (no transfer), "oracle" and "oracle-no-twist". NotFound for other names.
+/// Methods return FailedPrecondition for pairs they cannot handle (they are skipped).
 absl::StatusOr<TransferMethod> BuiltinMethod(const std::string& name);
 
 struct PairScore {
   bool failed = false;
+  /// The method declined the pair (FailedPrecondition, e.g. a model of another skeleton);
+  /// neither scored nor counted as a failure.
+  bool skipped = false;
   std::string error;
   double pmd = 0, cd = 0;  // x1e-4
   std::optional<double> keypoint_mm, weight_error;
@@ -47,6 +51,8 @@ struct ListReport {
   std::string list;
   std::vector<PairScore> pairs;
   int failures = 0;
+  int skipped = 0;
+  int scored = 0;
   double pmd = 0, cd = 0;                    // means over scored pairs, x1e-4
   std::optional<double> keypoint_mm, weight_error;
 };

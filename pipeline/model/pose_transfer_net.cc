@@ -30,6 +30,29 @@ at::Tensor BoneEnds(const KinematicTree& tree, const at::Tensor& joints) {
 
 }  // namespace
 
+at::Tensor FacingFromJoints(const KinematicTree& tree, const at::Tensor& joints) {
+  at::Tensor forward;
+  if (tree.JointIndex("left_hip").ok() && tree.JointIndex("right_hip").ok()) {
+    const at::Tensor across = joints.select(1, *tree.JointIndex("left_hip")) -
+                              joints.select(1, *tree.JointIndex("right_hip"));
+    // (x, y, z) x (0, 1, 0) = (-z, 0, x).
+    forward = at::stack({-across.select(-1, 2), across.select(-1, 0)}, -1);  // (x, z)
+  } else {
+    const at::Tensor along = joints.select(1, tree.primary_child()[0]) - joints.select(1, 0);
+    forward = at::stack({along.select(-1, 0), along.select(-1, 2)}, -1);
+  }
+  // yaw with R_y(yaw) (0, 0, 1) = (sin, 0, cos): cos = forward.z, sin = forward.x.
+  const at::Tensor cs = at::stack({forward.select(-1, 1), forward.select(-1, 0)}, -1);
+  return cs / cs.norm(2, -1, true).clamp_min(1e-9);
+}
+
+at::Tensor YawRotation(const at::Tensor& cos_sin) {
+  const at::Tensor cs = cos_sin / cos_sin.norm(2, -1, true).clamp_min(1e-9);
+  const at::Tensor c = cs.select(-1, 0), s = cs.select(-1, 1);
+  const at::Tensor o = at::zeros_like(c), i = at::ones_like(c);
+  return at::stack({c, o, s, o, i, o, -s, o, c}, -1).view({-1, 3, 3});
+}
+
 at::Tensor BoneDistances(const KinematicTree& tree, const at::Tensor& points,
                          const at::Tensor& joints) {
   const at::Tensor a = joints.unsqueeze(1);                      // (B, 1, K, 3)
@@ -45,6 +68,8 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
     : torch::nn::Module("PoseTransferNet"), tree_(tree), options_(options) {
   const int64_t k = tree.num_joints();
   const int64_t l = options.local_width, g = options.global_width, h = options.hidden_width;
+  facing_encoder_ = register_module("facing_encoder", Mlp({3, l, 2 * l, g}));
+  facing_head_ = register_module("facing_head", Mlp({g, h, 2}));
   local_ = register_module("local_encoder", Mlp({3, l, l}));
   // Not "global": module names become identifiers in the saved TorchScript archive.
   global_ = register_module("global_encoder", Mlp({l, 2 * l, g}));
@@ -59,10 +84,14 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
   last->bias.zero_();
 }
 
-MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points) {
+MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Tensor& facing) {
   MeshAnalysis m;
   m.points = points;
-  m.local = local_->forward(points);
+  m.facing = facing_head_->forward(std::get<0>(facing_encoder_->forward(points).max(1)));
+  // Turn the points to face +Z: rows p R = (R^T p)^T.
+  const at::Tensor R = YawRotation(facing.defined() ? facing : m.facing.detach());
+  const at::Tensor aligned = at::matmul(points, R);
+  m.local = local_->forward(aligned);
   m.global = std::get<0>(global_->forward(m.local).max(1));
   const int64_t b = points.size(0), n = points.size(1), k = tree_.num_joints();
   const at::Tensor features =
@@ -70,8 +99,9 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points) {
   const at::Tensor head = keypoint_head_->forward(features).view({b, n, k, 4});
   // Each keypoint is a soft-argmax over the points, each point voting with an offset.
   const at::Tensor vote = at::softmax(head.select(-1, 0), /*dim=*/1);          // (B, N, K)
-  const at::Tensor position = points.unsqueeze(2) + head.narrow(-1, 1, 3) * 0.1;  // (B, N, K, 3)
-  m.keypoints = (vote.unsqueeze(-1) * position).sum(1);
+  const at::Tensor position = aligned.unsqueeze(2) + head.narrow(-1, 1, 3) * 0.1;  // (B, N, K, 3)
+  // Back to the input's orientation: rows k R^T.
+  m.keypoints = at::matmul((vote.unsqueeze(-1) * position).sum(1), R.transpose(-1, -2));
   const at::Tensor relative = (m.keypoints - m.keypoints.select(1, 0).unsqueeze(1)).flatten(1);
   m.twist = twist_head_->forward(at::cat({m.global, relative}, -1)).view({b, k, 2});
   return m;

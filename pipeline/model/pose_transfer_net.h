@@ -29,6 +29,7 @@ struct MeshAnalysis {
   at::Tensor global;     // (B, global_width)
   at::Tensor keypoints;  // (B, K, 3) the tree's joints
   at::Tensor twist;      // (B, K, 2) (cos, sin) of each joint's twist from the reference
+  at::Tensor facing;     // (B, 2) predicted (cos, sin) of the facing yaw about +Y
 };
 
 class PoseTransferNetImpl : public torch::nn::Module {
@@ -36,8 +37,12 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// IMPORTANT: `tree` must outlive the module.
   PoseTransferNetImpl(const KinematicTree& tree, const PoseTransferNetOptions& options);
 
-  /// Keypoint detector F^K and twist network F^phi on one point set (B, N, 3).
-  MeshAnalysis Analyze(const at::Tensor& points);
+  /// Keypoint detector F^K and twist network F^phi on one point set (B, N, 3). A facing
+  /// network first estimates the yaw about +Y the character faces (0 = +Z); the detector
+  /// then runs on the points turned to face +Z, and its keypoints are turned back.
+  /// `facing` (B, 2), when defined, replaces the estimate for that turn (training feeds
+  /// the labelled facing there); the estimate is still returned in MeshAnalysis::facing.
+  MeshAnalysis Analyze(const at::Tensor& points, const at::Tensor& facing = at::Tensor());
 
   /// Skinning network F^S: weights (B, N, K), rows summing to 1 (softmax), column k for
   /// bone k (joint k -> its primary child).
@@ -53,10 +58,19 @@ class PoseTransferNetImpl : public torch::nn::Module {
  private:
   const KinematicTree& tree_;
   PoseTransferNetOptions options_;
+  torch::nn::Sequential facing_encoder_{nullptr}, facing_head_{nullptr};
   torch::nn::Sequential local_{nullptr}, global_{nullptr}, keypoint_head_{nullptr},
       twist_head_{nullptr}, skin_head_{nullptr}, refine_head_{nullptr};
 };
 TORCH_MODULE(PoseTransferNet);
+
+/// (cos, sin) (B, 2) of the yaw about +Y that turns +Z onto the facing of joints
+/// (B, K, 3) of `tree`: humanoids face (left_hip - right_hip) x Y, quadrupeds face
+/// pelvis -> spine1, both projected onto the floor.
+at::Tensor FacingFromJoints(const KinematicTree& tree, const at::Tensor& joints);
+
+/// Rotations about +Y (B, 3, 3) from (cos, sin) pairs (B, 2), normalised first.
+at::Tensor YawRotation(const at::Tensor& cos_sin);
 
 /// Distances (B, N, K) from points (B, N, 3) to the K bone segments of `tree` given its
 /// joints (B, K, 3): bone k runs from joint k to its primary child, or for a leaf along

@@ -50,14 +50,25 @@ at::Tensor CenteredSquaredError(const at::Tensor& a, const at::Tensor& b) {
 StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
                          const LossWeights& weights) {
   enum { A = 0, B = 1, C = 2, D = 3 };
+  const KinematicTree& tree = net->tree();
   MeshAnalysis analysis[4];
-  for (int r = 0; r < 4; ++r) analysis[r] = net->Analyze(batch.points[r]);
   StepLosses l;
+  l.facing = at::zeros({}, batch.points[A].options());
+  for (int r = 0; r < 4; ++r) {
+    const at::Tensor label = FacingFromJoints(tree, batch.keypoints[r]);
+    const at::Tensor jitter = at::randn({label.size(0)}, label.options()) * weights.facing_jitter;
+    const at::Tensor jittered = at::stack(
+        {label.select(-1, 0) * jitter.cos() - label.select(-1, 1) * jitter.sin(),
+         label.select(-1, 1) * jitter.cos() + label.select(-1, 0) * jitter.sin()},
+        -1);
+    analysis[r] = net->Analyze(batch.points[r], jittered);
+    const at::Tensor predicted = analysis[r].facing / analysis[r].facing.norm(2, -1, true).clamp_min(1e-6);
+    l.facing = l.facing + (predicted - label).square().sum(-1).mean() / 4;
+  }
   l.keypoint = at::zeros({}, batch.points[A].options());
   for (int r = 0; r < 4; ++r) {
     l.keypoint = l.keypoint + (analysis[r].keypoints - batch.keypoints[r]).square().sum(-1).mean() / 4;
   }
-  const KinematicTree& tree = net->tree();
   const at::Tensor weights_a = net->Skin(analysis[A]);
   const at::Tensor weights_d = net->Skin(analysis[D]);
   l.skin = 0.5 * ((weights_a - GmmPseudoLabels(tree, batch.points[A], batch.keypoints[A],
@@ -91,7 +102,7 @@ StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
             (EdgeLengths(cycle.refined, knn_d) - rest_d).square().mean()) /
            3;
   l.total = weights.keypoint * l.keypoint + weights.skin * l.skin + weights.cycle * l.cycle +
-            weights.self * l.self + weights.edge * l.edge;
+            weights.self * l.self + weights.edge * l.edge + weights.facing * l.facing;
   return l;
 }
 

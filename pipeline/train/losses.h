@@ -16,12 +16,17 @@ struct LossWeights {
   double cycle = 1.0;
   double self = 1.0;
   double edge = 0.0005;
+  /// Facing estimate against the facing of the labelled keypoints.
+  double facing = 1.0;
+  /// Standard deviation (radians) of the jitter added to the labelled facing that aligns
+  /// the detector's input while training, so it tolerates estimation errors.
+  double facing_jitter = 0.15;
   /// Sharpness T of the GMM pseudo labels softmax_k(-T d_ik / r_k).
   double gmm_temperature = 3.0;
 };
 
 struct StepLosses {
-  at::Tensor total, keypoint, skin, cycle, self, edge;
+  at::Tensor total, keypoint, skin, cycle, self, edge, facing;
 };
 
 /// GMM pseudo skinning labels (B, N, K) for points (B, N, 3) and labelled joints

@@ -84,11 +84,14 @@ std::string TrainConfig::ToJson() const {
                         {"cycle", loss.cycle},
                         {"self", loss.self},
                         {"edge", loss.edge},
-                        {"gmm_temperature", loss.gmm_temperature}}},
+                        {"gmm_temperature", loss.gmm_temperature},
+                        {"facing", loss.facing},
+                        {"facing_jitter", loss.facing_jitter}}},
                       {"augment",
                        {{"max_anisotropy", augment.max_anisotropy},
                         {"noise", augment.noise},
-                        {"random_yaw", augment.random_yaw}}}};
+                        {"random_yaw", augment.random_yaw},
+                        {"face_forward", augment.face_forward}}}};
   return j.dump();
 }
 
@@ -224,7 +227,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
 
   const std::string csv_path = config.work_dir + "/log.csv";
   std::ofstream csv(csv_path, step == 0 ? std::ios::trunc : std::ios::app);
-  if (step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,lr,steps_per_s,val_pmd\n";
+  if (step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,lr,steps_per_s,val_pmd\n";
   std::vector<std::vector<double>> curves(5);
   std::vector<double> curve_steps;
   const std::string list = config.species;
@@ -256,16 +259,17 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
       const double rate = (step - first_step) / std::max(seconds, 1e-9);
       const double eta = (config.steps - step) / std::max(rate, 1e-9);
       const double values[] = {l.total.item<double>(), l.keypoint.item<double>(), l.skin.item<double>(),
-                               l.cycle.item<double>(), l.self.item<double>(), l.edge.item<double>()};
-      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.3g,%.3f,%s\n", step, values[0],
-                             values[1], values[2], values[3], values[4], values[5], lr, rate,
+                               l.cycle.item<double>(), l.self.item<double>(), l.edge.item<double>(),
+                               l.facing.item<double>()};
+      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.3g,%.3f,%s\n", step, values[0],
+                             values[1], values[2], values[3], values[4], values[5], values[6], lr, rate,
                              last_val >= 0 ? absl::StrFormat("%.3f", last_val) : "")
           << std::flush;
       curve_steps.push_back(static_cast<double>(step));
       for (int c = 0; c < 5; ++c) curves[c].push_back(values[c]);
       say(absl::StrFormat(
-          "step %d/%d  loss %.4g (kp %.3g skin %.3g cycle %.3g self %.3g)  %.2f steps/s  ETA %.0f s%s",
-          step, config.steps, values[0], values[1], values[2], values[3], values[4], rate, eta,
+          "step %d/%d  loss %.4g (kp %.3g skin %.3g cycle %.3g self %.3g facing %.3g)  %.2f steps/s  ETA %.0f s%s",
+          step, config.steps, values[0], values[1], values[2], values[3], values[4], values[6], rate, eta,
           last_val >= 0 ? absl::StrFormat("  val PMD %.2f", last_val) : ""));
     }
     if (step % config.checkpoint_every == 0) PT_RETURN_IF_ERROR(save_checkpoint());

@@ -101,7 +101,15 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
       for (int pose = 0; pose < 2; ++pose) {
         const int role = side * 2 + pose;
         const size_t p = pose == 0 ? p0 : p1;
-        const float yaw = augment.random_yaw ? static_cast<float>(2 * M_PI * u(rng)) : 0.0f;
+        float yaw = augment.random_yaw ? static_cast<float>(2 * M_PI * u(rng)) : 0.0f;
+        if (augment.face_forward) {
+          // Humanoids: right hip -> left hip along +X; quadrupeds: pelvis -> spine along +Z.
+          const Keypoints& kp = id.keypoints[p];
+          const Eigen::RowVector3d v = k == 24 ? Eigen::RowVector3d(kp.row(1) - kp.row(2))
+                                               : Eigen::RowVector3d(kp.row(1) - kp.row(0));
+          yaw += static_cast<float>(k == 24 ? std::atan2(v.z(), v.x())
+                                            : std::atan2(v.z(), v.x()) - M_PI / 2);
+        }
         const Eigen::Matrix3f R =
             Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY()).toRotationMatrix() *
             aniso.asDiagonal();

@@ -16,7 +16,9 @@
 #include "pipeline/synth/character.h"
 #include "pipeline/synth/pose_mesh.h"
 #include "pipeline/synth/poses.h"
+#include "pipeline/synth/dataset_writer.h"
 #include "pipeline/train/losses.h"
+#include "pipeline/train/trainer.h"
 #include "pipeline/train/training_set.h"
 #include "tests/testing/status_matchers.h"
 
@@ -154,6 +156,45 @@ TEST(PoseTransferRunner, TransfersAnyVertexCountAndRefusesBadMeshes) {
   nan.V(0, 0) = std::nanf("");
   EXPECT_THAT(runner->Transfer(nan, b.test.mesh, {}),
               StatusIs(absl::StatusCode::kInvalidArgument));
+  std::filesystem::remove_all(root);
+}
+
+// The quick preset, shortened, end to end on a small generated data set: it trains,
+// checkpoints, resumes, publishes a version that loads and transfers with finite output.
+TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
+  const std::string root = TempDir("train");
+  synth::DatasetOptions data;
+  data.train_humanoids = 2;
+  data.train_quadrupeds = 1;
+  data.test_humanoids = data.test_quadrupeds = 2;
+  data.train_poses = 3;
+  data.humanoid_pairs = data.quadruped_pairs = data.cross_resolution_pairs = 2;
+  ASSERT_TRUE(synth::GenerateDataset(data, root + "/data", nullptr).ok());
+  PT_ASSERT_OK_AND_ASSIGN(TrainConfig config, PresetConfig("quick"));
+  config.data = root + "/data";
+  config.model_root = root + "/models";
+  config.work_dir = root + "/work";
+  config.steps = 20;
+  config.checkpoint_every = 10;
+  config.validation_pairs = 1;
+  config.threads = 1;
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel first, Train(config, nullptr));
+  EXPECT_EQ(first.version, 1);
+  EXPECT_TRUE(std::filesystem::exists(root + "/work/log.csv"));
+  EXPECT_TRUE(std::filesystem::exists(root + "/work/loss_curve.png"));
+  // Run again with the same configuration (as after a kill): it resumes from the
+  // checkpoint at the last step instead of training from scratch.
+  std::vector<std::string> lines;
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel second,
+                          Train(config, [&](const std::string& l) { lines.push_back(l); }));
+  EXPECT_EQ(second.version, 2);
+  bool resumed = false;
+  for (const std::string& l : lines) resumed |= l.find("at step 20") != std::string::npos;
+  EXPECT_TRUE(resumed);
+  PT_ASSERT_OK_AND_ASSIGN(auto runner, PoseTransferRunner::Load(second.directory, {.threads = 1}));
+  const synth::Character a = synth::BuildCharacter(Humanoid24Tree(), "a", 5);
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r, runner->Transfer(a.train.mesh, a.test.mesh, {}));
+  EXPECT_TRUE(r.V.allFinite());
   std::filesystem::remove_all(root);
 }
 
