@@ -59,17 +59,18 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   return std::unique_ptr<PoseTransferRunner>(new PoseTransferRunner(std::move(state)));
 }
 
-absl::StatusOr<RunnerResult> PoseTransferRunner::Transfer(const Mesh& source, const Mesh& target,
-                                                          const TransferOptions& options) const {
-  PT_RETURN_IF_ERROR(source.Validate(state_->options.limits));
-  PT_RETURN_IF_ERROR(target.Validate(state_->options.limits));
+absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net, const Mesh& source,
+                                                 const Mesh& target,
+                                                 const TransferOptions& options,
+                                                 const MeshLimits& limits) {
+  PT_RETURN_IF_ERROR(source.Validate(limits));
+  PT_RETURN_IF_ERROR(target.Validate(limits));
   PT_ASSIGN_OR_RETURN(const CanonicalFrame source_frame,
                       FitCanonicalFrame(source.V, options.source_up));
   PT_ASSIGN_OR_RETURN(const CanonicalFrame target_frame,
                       FitCanonicalFrame(target.V, options.target_up));
   try {
     torch::NoGradGuard no_grad;
-    PoseTransferNet net = state_->model.net;
     const MeshAnalysis s = net->Analyze(PointsTensor(ToCanonical(source.V, source_frame)));
     const MeshAnalysis t = net->Analyze(PointsTensor(ToCanonical(target.V, target_frame)));
     const TransferResult r =
@@ -90,6 +91,12 @@ absl::StatusOr<RunnerResult> PoseTransferRunner::Transfer(const Mesh& source, co
   } catch (const std::exception& e) {
     return absl::InternalError(absl::StrCat("transfer failed: ", e.what()));
   }
+}
+
+absl::StatusOr<RunnerResult> PoseTransferRunner::Transfer(const Mesh& source, const Mesh& target,
+                                                          const TransferOptions& options) const {
+  PoseTransferNet net = state_->model.net;
+  return TransferWithNetwork(net, source, target, options, state_->options.limits);
 }
 
 }  // namespace posetransfer::pipeline

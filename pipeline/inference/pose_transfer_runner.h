@@ -15,6 +15,7 @@
 #include "pipeline/data/mesh_record.h"
 #include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/geometry/mesh.h"
+#include "pipeline/model/pose_transfer_net.h"
 
 namespace posetransfer::pipeline {
 
@@ -39,6 +40,14 @@ struct RunnerResult {
   /// Per-joint rotations L_j (local) and G_j (global), in the canonical +Y-up frame.
   std::vector<Eigen::Matrix3d> local_rotations, global_rotations;
 };
+
+/// The transfer itself for an already loaded network (used by the runner and by the
+/// trainer's validation); the caller owns thread settings. Validate()s both meshes with
+/// `limits` first.
+absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net, const Mesh& source,
+                                                 const Mesh& target,
+                                                 const TransferOptions& options,
+                                                 const MeshLimits& limits = {});
 
 class PoseTransferRunner {
  public:

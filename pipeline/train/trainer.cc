@@ -17,9 +17,8 @@
 #include "pipeline/common/file_io.h"
 #include "pipeline/common/status_macros.h"
 #include "pipeline/eval/pair_list.h"
-#include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/geometry/pose_metrics.h"
-#include "pipeline/model/transfer.h"
+#include "pipeline/inference/pose_transfer_runner.h"
 #include "pipeline/render/plot.h"
 #include "pipeline/skeleton/standard_trees.h"
 
@@ -27,10 +26,6 @@ namespace posetransfer::pipeline {
 namespace {
 
 namespace fs = std::filesystem;
-
-at::Tensor PointsTensor(const Vertices& V) {
-  return at::from_blob(const_cast<float*>(V.data()), {1, V.rows(), 3}, at::kFloat).clone();
-}
 
 std::string SaveRng(const std::mt19937_64& rng) {
   std::ostringstream s;
@@ -123,7 +118,6 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
 absl::StatusOr<double> ValidationPmd(PoseTransferNet& net, const std::string& root,
                                      const std::string& list, int count) {
   PT_ASSIGN_OR_RETURN(const std::vector<PairEntry> pairs, ReadPairList(root, list));
-  torch::NoGradGuard no_grad;
   const bool was_training = net->is_training();
   net->eval();
   double sum = 0;
@@ -133,14 +127,8 @@ absl::StatusOr<double> ValidationPmd(PoseTransferNet& net, const std::string& ro
     PT_ASSIGN_OR_RETURN(const AttributedMesh s, ReadMeshFile(p.source + ".drc"));
     PT_ASSIGN_OR_RETURN(const AttributedMesh t, ReadMeshFile(p.target + ".drc"));
     PT_ASSIGN_OR_RETURN(const AttributedMesh g, ReadMeshFile(p.truth + ".drc"));
-    PT_ASSIGN_OR_RETURN(const CanonicalFrame fs_, FitCanonicalFrame(s.mesh.V, UpAxis::kPlusY));
-    PT_ASSIGN_OR_RETURN(const CanonicalFrame ft, FitCanonicalFrame(t.mesh.V, UpAxis::kPlusY));
-    const MeshAnalysis a = net->Analyze(PointsTensor(ToCanonical(s.mesh.V, fs_)));
-    const MeshAnalysis b = net->Analyze(PointsTensor(ToCanonical(t.mesh.V, ft)));
-    const at::Tensor out = TransferPose(net, a, b, at::Tensor()).refined.squeeze(0).contiguous();
-    const Vertices V = FromCanonical(
-        Eigen::Map<const Vertices>(out.data_ptr<float>(), out.size(0), 3), fs_);
-    PT_ASSIGN_OR_RETURN(const double pmd, PointwiseMeshDistance(V, g.mesh.V));
+    PT_ASSIGN_OR_RETURN(const RunnerResult r, TransferWithNetwork(net, s.mesh, t.mesh, {}));
+    PT_ASSIGN_OR_RETURN(const double pmd, PointwiseMeshDistance(r.V, g.mesh.V));
     sum += pmd * kMetricReportScale;
     ++n;
   }
