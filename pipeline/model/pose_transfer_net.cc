@@ -46,6 +46,11 @@ at::Tensor FacingFromJoints(const KinematicTree& tree, const at::Tensor& joints)
   return cs / cs.norm(2, -1, true).clamp_min(1e-9);
 }
 
+at::Tensor FacingBin(const at::Tensor& cos_sin) {
+  const at::Tensor angle = at::atan2(cos_sin.select(-1, 1), cos_sin.select(-1, 0));  // (-pi, pi]
+  return ((angle + M_PI) / (2 * M_PI) * kFacingBins).floor().clamp(0, kFacingBins - 1).to(at::kLong);
+}
+
 at::Tensor YawRotation(const at::Tensor& cos_sin) {
   const at::Tensor cs = cos_sin / cos_sin.norm(2, -1, true).clamp_min(1e-9);
   const at::Tensor c = cs.select(-1, 0), s = cs.select(-1, 1);
@@ -69,7 +74,7 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
   const int64_t k = tree.num_joints();
   const int64_t l = options.local_width, g = options.global_width, h = options.hidden_width;
   facing_encoder_ = register_module("facing_encoder", Mlp({3, l, 2 * l, g}));
-  facing_head_ = register_module("facing_head", Mlp({g, h, 2}));
+  facing_head_ = register_module("facing_head", Mlp({g, h, kFacingBins}));
   local_ = register_module("local_encoder", Mlp({3, l, l}));
   // Not "global": module names become identifiers in the saved TorchScript archive.
   global_ = register_module("global_encoder", Mlp({l, 2 * l, g}));
@@ -87,7 +92,19 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
 MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Tensor& facing) {
   MeshAnalysis m;
   m.points = points;
-  m.facing = facing_head_->forward(std::get<0>(facing_encoder_->forward(points).max(1)));
+  m.facing_logits =
+      facing_head_->forward(std::get<0>(facing_encoder_->forward(points).max(1)));
+  {
+    // The best bin, refined by the circular mean of it and its two neighbours.
+    const at::Tensor centres =
+        (at::arange(kFacingBins, points.options()) + 0.5) * (2 * M_PI / kFacingBins) - M_PI;
+    const at::Tensor best = m.facing_logits.argmax(-1, true);  // (B, 1)
+    const at::Tensor window = at::cat({(best - 1).remainder(kFacingBins), best,
+                                       (best + 1).remainder(kFacingBins)}, 1);  // (B, 3)
+    const at::Tensor p = at::softmax(m.facing_logits, -1).gather(1, window);
+    const at::Tensor a = centres.index_select(0, window.flatten()).view(window.sizes());
+    m.facing = at::stack({(p * a.cos()).sum(-1), (p * a.sin()).sum(-1)}, -1);
+  }
   // Turn the points to face +Z: rows p R = (R^T p)^T.
   const at::Tensor R = YawRotation(facing.defined() ? facing : m.facing.detach());
   const at::Tensor aligned = at::matmul(points, R);

@@ -29,8 +29,14 @@ struct MeshAnalysis {
   at::Tensor global;     // (B, global_width)
   at::Tensor keypoints;  // (B, K, 3) the tree's joints
   at::Tensor twist;      // (B, K, 2) (cos, sin) of each joint's twist from the reference
-  at::Tensor facing;     // (B, 2) predicted (cos, sin) of the facing yaw about +Y
+  at::Tensor facing;         // (B, 2) predicted (cos, sin) of the facing yaw about +Y
+  at::Tensor facing_logits;  // (B, kFacingBins) scores of yaw bins (bin b centred at
+                             // -pi + (b + 0.5) * 2 pi / kFacingBins)
 };
+
+/// Facing is classified into yaw bins (a front/back ambiguity then shows as two peaks
+/// instead of averaging to nothing, as a regressed (cos, sin) would).
+inline constexpr int kFacingBins = 16;
 
 class PoseTransferNetImpl : public torch::nn::Module {
  public:
@@ -68,6 +74,9 @@ TORCH_MODULE(PoseTransferNet);
 /// (B, K, 3) of `tree`: humanoids face (left_hip - right_hip) x Y, quadrupeds face
 /// pelvis -> spine1, both projected onto the floor.
 at::Tensor FacingFromJoints(const KinematicTree& tree, const at::Tensor& joints);
+
+/// Index (B,) of the yaw bin holding each (cos, sin) facing (B, 2).
+at::Tensor FacingBin(const at::Tensor& cos_sin);
 
 /// Rotations about +Y (B, 3, 3) from (cos, sin) pairs (B, 2), normalised first.
 at::Tensor YawRotation(const at::Tensor& cos_sin);

@@ -62,8 +62,7 @@ StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
          label.select(-1, 1) * jitter.cos() + label.select(-1, 0) * jitter.sin()},
         -1);
     analysis[r] = net->Analyze(batch.points[r], jittered);
-    const at::Tensor predicted = analysis[r].facing / analysis[r].facing.norm(2, -1, true).clamp_min(1e-6);
-    l.facing = l.facing + (predicted - label).square().sum(-1).mean() / 4;
+    l.facing = l.facing + at::cross_entropy_loss(analysis[r].facing_logits, FacingBin(label)) / 4;
   }
   l.keypoint = at::zeros({}, batch.points[A].options());
   for (int r = 0; r < 4; ++r) {

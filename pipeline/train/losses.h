@@ -16,11 +16,11 @@ struct LossWeights {
   double cycle = 1.0;
   double self = 1.0;
   double edge = 0.0005;
-  /// Facing estimate against the facing of the labelled keypoints.
-  double facing = 1.0;
+  /// Cross-entropy of the facing bins against the facing of the labelled keypoints.
+  double facing = 0.1;
   /// Standard deviation (radians) of the jitter added to the labelled facing that aligns
   /// the detector's input while training, so it tolerates estimation errors.
-  double facing_jitter = 0.15;
+  double facing_jitter = 0.2;
   /// Sharpness T of the GMM pseudo labels softmax_k(-T d_ik / r_k).
   double gmm_temperature = 3.0;
 };
