@@ -89,50 +89,49 @@ Eigen::AlignedBox3d ShapeField::Bounds(double margin) const {
   return box;
 }
 
+namespace {
+
+Primitive Make(Primitive::Kind kind, const Eigen::Vector3d& a, int joint,
+               const Eigen::Matrix3d& rotation) {
+  Primitive p;
+  p.kind = kind;
+  p.a = a;
+  p.joint = joint;
+  p.rotation = rotation;
+  return p;
+}
+
+}  // namespace
+
 Primitive TaperedCapsule(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double ra,
                          double rb, int joint) {
-  Primitive p;
-  p.kind = Primitive::Kind::kTaperedCapsule;
-  p.a = a;
+  Primitive p = Make(Primitive::Kind::kTaperedCapsule, a, joint, Eigen::Matrix3d::Identity());
   p.b = b;
   p.radius_a = ra;
   p.radius_b = rb;
-  p.joint = joint;
   return p;
 }
 
 Primitive Ellipsoid(const Eigen::Vector3d& center, const Eigen::Vector3d& radii, int joint,
                     const Eigen::Matrix3d& rotation) {
-  Primitive p;
-  p.kind = Primitive::Kind::kEllipsoid;
-  p.a = center;
+  Primitive p = Make(Primitive::Kind::kEllipsoid, center, joint, rotation);
   p.radii = radii;
-  p.rotation = rotation;
-  p.joint = joint;
   return p;
 }
 
 Primitive RoundedBox(const Eigen::Vector3d& center, const Eigen::Vector3d& half_sizes,
                      double rounding, int joint, const Eigen::Matrix3d& rotation) {
-  Primitive p;
-  p.kind = Primitive::Kind::kRoundedBox;
-  p.a = center;
+  Primitive p = Make(Primitive::Kind::kRoundedBox, center, joint, rotation);
   p.radii = half_sizes;
   p.radius_a = rounding;
-  p.rotation = rotation;
-  p.joint = joint;
   return p;
 }
 
 Primitive Torus(const Eigen::Vector3d& center, double ring, double tube, int joint,
                 const Eigen::Matrix3d& rotation) {
-  Primitive p;
-  p.kind = Primitive::Kind::kTorus;
-  p.a = center;
+  Primitive p = Make(Primitive::Kind::kTorus, center, joint, rotation);
   p.radii = Eigen::Vector3d(ring, 0.0, 0.0);
   p.radius_a = tube;
-  p.rotation = rotation;
-  p.joint = joint;
   return p;
 }
 
