@@ -21,8 +21,6 @@ ABSL_FLAG(std::string, work_dir, "", "Checkpoints and logs (default: work/NAME).
 ABSL_FLAG(int64_t, steps, 0, "Override the preset's number of steps.");
 ABSL_FLAG(uint64_t, seed, 1, "Seed of initialisation and sampling.");
 ABSL_FLAG(int, threads, 0, "LibTorch threads; 0 = all cores.");
-ABSL_FLAG(bool, face_forward, false,
-          "Experimental: train on meshes turned to face +Z (uses the keypoint labels).");
 
 int main(int argc, char** argv) {
   absl::SetProgramUsageMessage("Trains and publishes a pose-transfer model.");
@@ -39,10 +37,6 @@ int main(int argc, char** argv) {
   config->work_dir = absl::GetFlag(FLAGS_work_dir);
   config->seed = absl::GetFlag(FLAGS_seed);
   config->threads = absl::GetFlag(FLAGS_threads);
-  if (absl::GetFlag(FLAGS_face_forward)) {
-    config->augment.face_forward = true;
-    config->augment.random_yaw = false;
-  }
   if (absl::GetFlag(FLAGS_steps) > 0) {
     const double scale = static_cast<double>(absl::GetFlag(FLAGS_steps)) / config->steps;
     config->steps = absl::GetFlag(FLAGS_steps);

@@ -22,7 +22,7 @@ at::Tensor BoneEnds(const KinematicTree& tree, const at::Tensor& joints) {
   for (int k = 0; k < tree.num_joints(); ++k) {
     const at::Tensor j = joints.select(1, k);
     ends.push_back(tree.is_leaf(k)
-                       ? j + 0.6 * (j - joints.select(1, tree.parents()[k]))
+                       ? j + kLeafBoneExtension * (j - joints.select(1, tree.parents()[k]))
                        : joints.select(1, tree.primary_child()[k]));
   }
   return at::stack(ends, 1);

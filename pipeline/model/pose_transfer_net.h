@@ -83,7 +83,7 @@ at::Tensor YawRotation(const at::Tensor& cos_sin);
 
 /// Distances (B, N, K) from points (B, N, 3) to the K bone segments of `tree` given its
 /// joints (B, K, 3): bone k runs from joint k to its primary child, or for a leaf along
-/// its parent's bone by 60% of that bone's length.
+/// its parent's bone by kLeafBoneExtension of that bone's length.
 at::Tensor BoneDistances(const KinematicTree& tree, const at::Tensor& points,
                          const at::Tensor& joints);
 

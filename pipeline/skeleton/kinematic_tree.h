@@ -15,6 +15,10 @@
 
 namespace posetransfer::pipeline {
 
+/// A leaf joint has no child bone; where a bone segment is needed for it (skinning
+/// weights, bone distances) it continues its parent's bone by this fraction of that bone.
+inline constexpr double kLeafBoneExtension = 0.6;
+
 class KinematicTree {
  public:
   /// Value for "no joint" in parent and primary-child tables.

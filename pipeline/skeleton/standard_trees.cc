@@ -50,6 +50,8 @@ const KinematicTree& Quadruped26Tree() {
   return tree;
 }
 
+bool IsHumanoid(const KinematicTree& tree) { return tree.name() == Humanoid24Tree().name(); }
+
 absl::StatusOr<const KinematicTree*> StandardTree(absl::string_view name) {
   if (name == Humanoid24Tree().name()) return &Humanoid24Tree();
   if (name == Quadruped26Tree().name()) return &Quadruped26Tree();

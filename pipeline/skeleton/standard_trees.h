@@ -39,6 +39,9 @@ const KinematicTree& Humanoid24Tree();
 /// The 26-joint quadruped tree, named "quadruped-26".
 const KinematicTree& Quadruped26Tree();
 
+/// True for humanoid-24, the tree whose characters walk on two legs.
+bool IsHumanoid(const KinematicTree& tree);
+
 /// One of the trees above by name; NotFound for any other name.
 absl::StatusOr<const KinematicTree*> StandardTree(absl::string_view name);
 

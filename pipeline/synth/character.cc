@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 
+#include "pipeline/skeleton/standard_trees.h"
 #include "pipeline/synth/isosurface.h"
 #include "pipeline/synth/shape_field.h"
 
@@ -183,11 +184,11 @@ Design QuadrupedDesign(const Joints& joints, double size, std::mt19937_64& rng) 
 }
 
 // Distance from p to the bone of joint k: the segment k -> primary child, or for a
-// leaf the segment continuing its parent's bone by 60%.
+// leaf the segment continuing its parent's bone (kLeafBoneExtension).
 double BoneDistance(const KinematicTree& tree, const Joints& joints, int k, const Vector3d& p) {
   const Vector3d a = J(joints, k);
   const Vector3d b = tree.is_leaf(k)
-                         ? Vector3d(a + 0.6 * (a - J(joints, tree.parents()[k])))
+                         ? Vector3d(a + kLeafBoneExtension * (a - J(joints, tree.parents()[k])))
                          : J(joints, tree.primary_child()[k]);
   const Vector3d ab = b - a;
   const double t = std::clamp((p - a).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
@@ -256,7 +257,7 @@ Character BuildCharacter(const KinematicTree& tree, const std::string& id, uint6
   Character c;
   c.id = id;
   c.tree = &tree;
-  const bool humanoid = tree.num_joints() == 24;
+  const bool humanoid = IsHumanoid(tree);
   c.rest_joints = RestJoints(tree, SampleLengths(tree, rng));
   const double scale = humanoid ? (c.rest_joints.col(1).maxCoeff() / 1.55)
                                 : (c.rest_joints(3, 2) - c.rest_joints(0, 2)) / 0.8;

@@ -6,11 +6,10 @@
 #include <Eigen/Geometry>
 
 #include "absl/strings/str_format.h"
+#include "pipeline/skeleton/standard_trees.h"
 
 namespace posetransfer::pipeline::synth {
 namespace {
-
-bool IsHumanoid(const KinematicTree& tree) { return tree.num_joints() == 24; }
 
 struct Range {
   double lo = 0, hi = 0;

@@ -2,10 +2,10 @@
 
 #include <cmath>
 
+#include "pipeline/skeleton/standard_trees.h"
+
 namespace posetransfer::pipeline::synth {
 namespace {
-
-bool IsHumanoid(const KinematicTree& tree) { return tree.num_joints() == 24; }
 
 double Uniform(std::mt19937_64& rng, double lo, double hi) {
   return std::uniform_real_distribution<double>(lo, hi)(rng);

@@ -85,8 +85,7 @@ std::string TrainConfig::ToJson() const {
                       {"augment",
                        {{"max_anisotropy", augment.max_anisotropy},
                         {"noise", augment.noise},
-                        {"random_yaw", augment.random_yaw},
-                        {"face_forward", augment.face_forward}}}};
+                        {"random_yaw", augment.random_yaw}}}};
   return j.dump();
 }
 

@@ -7,10 +7,10 @@
 #include <ATen/ATen.h>
 #include <Eigen/Geometry>
 
-#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/common/status_macros.h"
+#include "pipeline/geometry/canonical_frame.h"
 
 namespace posetransfer::pipeline {
 namespace {
@@ -101,30 +101,22 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
       for (int pose = 0; pose < 2; ++pose) {
         const int role = side * 2 + pose;
         const size_t p = pose == 0 ? p0 : p1;
-        float yaw = augment.random_yaw ? static_cast<float>(2 * M_PI * u(rng)) : 0.0f;
-        if (augment.face_forward) {
-          // Humanoids: right hip -> left hip along +X; quadrupeds: pelvis -> spine along +Z.
-          const Keypoints& kp = id.keypoints[p];
-          const Eigen::RowVector3d v = k == 24 ? Eigen::RowVector3d(kp.row(1) - kp.row(2))
-                                               : Eigen::RowVector3d(kp.row(1) - kp.row(0));
-          yaw += static_cast<float>(k == 24 ? std::atan2(v.z(), v.x())
-                                            : std::atan2(v.z(), v.x()) - M_PI / 2);
-        }
+        const float yaw = augment.random_yaw ? static_cast<float>(2 * M_PI * u(rng)) : 0.0f;
         const Eigen::Matrix3f R =
             Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY()).toRotationMatrix() *
             aniso.asDiagonal();
-        Eigen::MatrixXf V(points, 3);
+        Vertices V(points, 3);
         for (int i = 0; i < points; ++i) V.row(i) = (R * id.poses[p].row(subset[i]).transpose()).transpose();
-        const Eigen::MatrixXf K = (id.keypoints[p].cast<float>() * R.transpose());
-        const Eigen::RowVector3f lo = V.colwise().minCoeff(), hi = V.colwise().maxCoeff();
-        const Eigen::RowVector3f c = 0.5f * (lo + hi);
-        const float s = (hi - lo).maxCoeff();
-        Eigen::MatrixXf noisy = V;
+        const Vertices K = id.keypoints[p].cast<float>() * R.transpose();
+        // Loaded meshes passed Validate(), so their frame always fits.
+        const CanonicalFrame frame = *FitCanonicalFrame(V, UpAxis::kPlusY);
+        const float s = static_cast<float>(frame.scale);
+        Vertices noisy = V;
         for (int i = 0; i < noisy.size(); ++i) noisy.data()[i] += augment.noise * s * gauss(rng);
         world[role].push_back(ToTensor(V));
-        pts[role].push_back(ToTensor((noisy.rowwise() - c) / s));
-        kps[role].push_back(ToTensor((K.rowwise() - c) / s));
-        center[role].push_back(ToTensor(c).view({1, 3}));
+        pts[role].push_back(ToTensor(ToCanonical(noisy, frame)));
+        kps[role].push_back(ToTensor(ToCanonical(K, frame)));
+        center[role].push_back(ToTensor(frame.center.transpose().cast<float>()).view({1, 3}));
         scale[role].push_back(at::full({1, 1}, s));
       }
     }

@@ -36,9 +36,6 @@ struct AugmentOptions {
   double max_anisotropy = 0.1;  // per-axis scale in [1 - a, 1 + a], per identity
   double noise = 0.002;         // Gaussian input noise, fraction of the mesh extent
   bool random_yaw = true;       // rotate each mesh about +Y
-  /// Experimental: turn each mesh about +Y so its labelled root frame faces +Z before
-  /// the random yaw (which then should be off), to study orientation sensitivity.
-  bool face_forward = false;
 };
 
 /// One batch of quadruples. Role r: 0 = A (identity 1, pose a: the source), 1 = B
