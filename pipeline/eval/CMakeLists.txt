@@ -3,4 +3,4 @@ add_library(posetransfer_eval evaluate.cc oracle_transfer.cc pair_list.cc)
 target_include_directories(posetransfer_eval PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posetransfer_eval
   PUBLIC posetransfer_data posetransfer_skeleton posetransfer_geometry
-  PRIVATE posetransfer_synth posetransfer_kinematics nlohmann_json::nlohmann_json absl::strings)
+  PRIVATE posetransfer_kinematics nlohmann_json::nlohmann_json absl::strings)

@@ -6,14 +6,9 @@
 #include "pipeline/kinematics/inverse_kinematics.h"
 #include "pipeline/kinematics/linear_blend_skinning.h"
 #include "pipeline/kinematics/rotation.h"
-#include "pipeline/synth/tensor_convert.h"
+#include "pipeline/kinematics/tensor_convert.h"
 
 namespace posetransfer::pipeline {
-
-using synth::JointsToTensor;
-using synth::MatrixToTensor;
-using synth::RotationsToTensor;
-using synth::TensorToMatrix;
 
 OracleResult OracleTransfer(const KinematicTree& tree, const Vertices& source_V,
                             const AttributeValues& W, const MeshLabels& source,

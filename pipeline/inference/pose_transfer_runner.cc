@@ -8,20 +8,17 @@
 
 #include "absl/strings/str_cat.h"
 #include "pipeline/common/status_macros.h"
+#include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/model/model_repository.h"
 #include "pipeline/model/transfer.h"
 
 namespace posetransfer::pipeline {
 namespace {
 
-at::Tensor PointsTensor(const Vertices& V) {
-  return at::from_blob(const_cast<float*>(V.data()), {1, V.rows(), 3}, at::kFloat).clone();
-}
+// The networks run in float; conversions go through the shared double helpers.
+at::Tensor PointsTensor(const Vertices& V) { return JointsToTensor(V).to(at::kFloat); }
 
-Vertices ToVertices(const at::Tensor& t) {
-  const at::Tensor c = t.to(at::kFloat).contiguous().view({-1, 3});
-  return Eigen::Map<const Vertices>(c.data_ptr<float>(), c.size(0), 3);
-}
+Vertices ToVertices(const at::Tensor& t) { return TensorToMatrix(t).cast<float>(); }
 
 std::vector<Eigen::Matrix3d> ToRotations(const at::Tensor& R) {
   const at::Tensor c = R.to(at::kDouble).contiguous().view({-1, 3, 3});

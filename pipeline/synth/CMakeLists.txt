@@ -7,8 +7,7 @@ add_library(posetransfer_synth
   pose_mesh.cc
   poses.cc
   rest_skeleton.cc
-  shape_field.cc
-  tensor_convert.cc)
+  shape_field.cc)
 target_include_directories(posetransfer_synth PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posetransfer_synth
   PUBLIC posetransfer_geometry posetransfer_skeleton posetransfer_codec posetransfer_data

@@ -4,7 +4,7 @@
 
 #include "pipeline/kinematics/forward_kinematics.h"
 #include "pipeline/kinematics/linear_blend_skinning.h"
-#include "pipeline/synth/tensor_convert.h"
+#include "pipeline/kinematics/tensor_convert.h"
 
 namespace posetransfer::pipeline::synth {
 

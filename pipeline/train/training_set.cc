@@ -11,17 +11,14 @@
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/common/status_macros.h"
 #include "pipeline/geometry/canonical_frame.h"
+#include "pipeline/kinematics/tensor_convert.h"
 
 namespace posetransfer::pipeline {
 namespace {
 
 namespace fs = std::filesystem;
 
-at::Tensor ToTensor(const Eigen::MatrixXf& m) {
-  return at::from_blob(const_cast<float*>(m.data()), {m.cols(), m.rows()}, at::kFloat)
-      .t()
-      .clone();
-}
+at::Tensor ToTensor(const Eigen::MatrixXf& m) { return MatrixToTensor(m).to(at::kFloat); }
 
 }  // namespace
 

@@ -1,6 +1,6 @@
-#include "pipeline/synth/tensor_convert.h"
+#include "pipeline/kinematics/tensor_convert.h"
 
-namespace posetransfer::pipeline::synth {
+namespace posetransfer::pipeline {
 
 at::Tensor RotationsToTensor(const std::vector<Eigen::Matrix3d>& rotations) {
   at::Tensor out = at::empty({1, static_cast<int64_t>(rotations.size()), 3, 3}, at::kDouble);
@@ -18,4 +18,4 @@ RowMatrixXd TensorToMatrix(const at::Tensor& t) {
   return Eigen::Map<const RowMatrixXd>(d.data_ptr<double>(), d.size(0), d.size(1));
 }
 
-}  // namespace posetransfer::pipeline::synth
+}  // namespace posetransfer::pipeline

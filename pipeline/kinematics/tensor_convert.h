@@ -1,14 +1,14 @@
-// Eigen <-> LibTorch conversions for the generator and the evaluator (double precision,
-// CPU, copies).
-#ifndef POSETRANSFER_PIPELINE_SYNTH_TENSOR_CONVERT_H_
-#define POSETRANSFER_PIPELINE_SYNTH_TENSOR_CONVERT_H_
+// Eigen <-> LibTorch conversions (double precision, CPU, copies) for code that feeds
+// Eigen data through the kinematics and the networks.
+#ifndef POSETRANSFER_PIPELINE_KINEMATICS_TENSOR_CONVERT_H_
+#define POSETRANSFER_PIPELINE_KINEMATICS_TENSOR_CONVERT_H_
 
 #include <vector>
 
 #include <ATen/ATen.h>
 #include <Eigen/Core>
 
-namespace posetransfer::pipeline::synth {
+namespace posetransfer::pipeline {
 
 using RowMatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
@@ -31,6 +31,6 @@ at::Tensor RotationsToTensor(const std::vector<Eigen::Matrix3d>& rotations);
 /// (..., C) tensor with R rows after flattening the leading dims -> R by C double matrix.
 RowMatrixXd TensorToMatrix(const at::Tensor& t);
 
-}  // namespace posetransfer::pipeline::synth
+}  // namespace posetransfer::pipeline
 
-#endif  // POSETRANSFER_PIPELINE_SYNTH_TENSOR_CONVERT_H_
+#endif  // POSETRANSFER_PIPELINE_KINEMATICS_TENSOR_CONVERT_H_
