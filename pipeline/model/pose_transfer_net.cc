@@ -73,7 +73,8 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
     : torch::nn::Module("PoseTransferNet"), tree_(tree), options_(options) {
   const int64_t k = tree.num_joints();
   const int64_t l = options.local_width, g = options.global_width, h = options.hidden_width;
-  facing_encoder_ = register_module("facing_encoder", Mlp({3, l, 2 * l, g}));
+  facing_edges_ = register_module("facing_edges", Mlp({6, l, l}));
+  facing_encoder_ = register_module("facing_encoder", Mlp({3 + l, 2 * l, g}));
   facing_head_ = register_module("facing_head", Mlp({g, h, kFacingBins}));
   local_ = register_module("local_encoder", Mlp({3, l, l}));
   // Not "global": module names become identifiers in the saved TorchScript archive.
@@ -89,11 +90,46 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
   last->bias.zero_();
 }
 
+at::Tensor PoseTransferNetImpl::FacingLogits(const at::Tensor& points) {
+  const int64_t n = points.size(1);
+  const at::Tensor p =
+      n > kFacingPoints
+          ? points.index_select(1, at::linspace(0, n - 1, kFacingPoints, points.options()).to(at::kLong))
+          : points;
+  const int64_t b = p.size(0), m = p.size(1), k = std::min<int64_t>(kFacingNeighbours, m - 1);
+  const at::Tensor neighbours =
+      std::get<1>(at::cdist(p, p).topk(k + 1, -1, /*largest=*/false)).narrow(-1, 1, k);  // (B, M, k)
+  const at::Tensor gathered =
+      p.gather(1, neighbours.reshape({b, m * k, 1}).expand({b, m * k, 3})).view({b, m, k, 3});
+  const at::Tensor edges = at::cat({p.unsqueeze(2).expand({b, m, k, 3}), (gathered - p.unsqueeze(2)) * 10.0}, -1);
+  const at::Tensor local = std::get<0>(facing_edges_->forward(edges).max(2));  // (B, M, l)
+  return facing_head_->forward(
+      std::get<0>(facing_encoder_->forward(at::cat({p, local}, -1)).max(1)));
+}
+
+at::Tensor PoseTransferNetImpl::FacingLogitsOverTurns(const at::Tensor& points) {
+  const int64_t b = points.size(0), n = points.size(1);
+  std::vector<at::Tensor> turned;
+  for (int64_t t = 0; t < kFacingTurns; ++t) {
+    const double angle = t * (2 * M_PI / kFacingTurns);
+    const at::Tensor cs = at::tensor({std::cos(angle), std::sin(angle)}, points.options()).view({1, 2});
+    // Rows p R^T turn the points, and their facing, by `angle`.
+    turned.push_back(at::matmul(points, YawRotation(cs).transpose(-1, -2)));
+  }
+  const at::Tensor log_p =
+      at::log_softmax(FacingLogits(at::cat(turned, 0)), -1).view({kFacingTurns, b, kFacingBins});
+  // Turn t moves bin i to bin i + shift: its score for bin i sits at i + shift.
+  at::Tensor sum = at::zeros({b, kFacingBins}, points.options());
+  for (int64_t t = 0; t < kFacingTurns; ++t) {
+    sum = sum + at::roll(log_p[t], -t * (kFacingBins / kFacingTurns), -1);
+  }
+  return sum / kFacingTurns;
+}
+
 MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Tensor& facing) {
   MeshAnalysis m;
   m.points = points;
-  m.facing_logits =
-      facing_head_->forward(std::get<0>(facing_encoder_->forward(points).max(1)));
+  m.facing_logits = is_training() ? FacingLogits(points) : FacingLogitsOverTurns(points);
   {
     // The best bin, refined by the circular mean of it and its two neighbours.
     const at::Tensor centres =

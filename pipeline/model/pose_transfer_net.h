@@ -37,6 +37,10 @@ struct MeshAnalysis {
 /// Facing is classified into yaw bins (a front/back ambiguity then shows as two peaks
 /// instead of averaging to nothing, as a regressed (cos, sin) would).
 inline constexpr int kFacingBins = 16;
+inline constexpr int64_t kFacingPoints = 256;
+inline constexpr int64_t kFacingNeighbours = 8;
+inline constexpr int64_t kFacingTurns = 8;  // divides kFacingBins
+static_assert(kFacingBins % kFacingTurns == 0);
 
 class PoseTransferNetImpl : public torch::nn::Module {
  public:
@@ -48,7 +52,18 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// then runs on the points turned to face +Z, and its keypoints are turned back.
   /// `facing` (B, 2), when defined, replaces the estimate for that turn (training feeds
   /// the labelled facing there); the estimate is still returned in MeshAnalysis::facing.
+  /// Outside training (eval()) the facing comes from FacingLogitsOverTurns.
   MeshAnalysis Analyze(const at::Tensor& points, const at::Tensor& facing = at::Tensor());
+
+  /// Scores (B, kFacingBins) of the facing yaw bins of points (B, N, 3), from local
+  /// k-NN geometry of up to kFacingPoints of them (evenly spaced in input order).
+  at::Tensor FacingLogits(const at::Tensor& points);
+
+  /// Mean log-probabilities (B, kFacingBins) of FacingLogits over the points turned by
+  /// kFacingTurns multiples of 2 pi / kFacingTurns, each mapped back to the input's
+  /// bins: the estimate Analyze uses outside training (a test-time ensemble that makes
+  /// the classifier's answer closer to rotation-equivariant).
+  at::Tensor FacingLogitsOverTurns(const at::Tensor& points);
 
   /// Skinning network F^S: weights (B, N, K), rows summing to 1 (softmax), column k for
   /// bone k (joint k -> its primary child).
@@ -64,7 +79,7 @@ class PoseTransferNetImpl : public torch::nn::Module {
  private:
   const KinematicTree& tree_;
   PoseTransferNetOptions options_;
-  torch::nn::Sequential facing_encoder_{nullptr}, facing_head_{nullptr};
+  torch::nn::Sequential facing_edges_{nullptr}, facing_encoder_{nullptr}, facing_head_{nullptr};
   torch::nn::Sequential local_{nullptr}, global_{nullptr}, keypoint_head_{nullptr},
       twist_head_{nullptr}, skin_head_{nullptr}, refine_head_{nullptr};
 };

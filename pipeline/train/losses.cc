@@ -47,6 +47,19 @@ at::Tensor CenteredSquaredError(const at::Tensor& a, const at::Tensor& b) {
   return ((a - a.mean(1, true)) - (b - b.mean(1, true))).square().mean();
 }
 
+StepLosses ComputeFacingLosses(PoseTransferNet& net, const TrainingBatch& batch) {
+  StepLosses l;
+  l.facing = at::zeros({}, batch.points[0].options());
+  for (int r = 0; r < 4; ++r) {
+    l.facing = l.facing + at::cross_entropy_loss(net->FacingLogits(batch.points[r]),
+                                                 FacingBin(FacingFromJoints(net->tree(), batch.keypoints[r]))) /
+                              4;
+  }
+  l.keypoint = l.skin = l.cycle = l.self = l.edge = at::zeros_like(l.facing);
+  l.total = l.facing;
+  return l;
+}
+
 StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
                          const LossWeights& weights) {
   enum { A = 0, B = 1, C = 2, D = 3 };

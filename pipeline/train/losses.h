@@ -20,7 +20,7 @@ struct LossWeights {
   double facing = 0.1;
   /// Standard deviation (radians) of the jitter added to the labelled facing that aligns
   /// the detector's input while training, so it tolerates estimation errors.
-  double facing_jitter = 0.2;
+  double facing_jitter = 0.25;
   /// Sharpness T of the GMM pseudo labels softmax_k(-T d_ik / r_k).
   double gmm_temperature = 3.0;
 };
@@ -43,6 +43,10 @@ at::Tensor CenteredSquaredError(const at::Tensor& a, const at::Tensor& b);
 /// and combines the losses. Only labels and same-identity meshes are compared.
 StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
                          const LossWeights& weights);
+
+/// The facing warm-up: only `facing` (the mean cross-entropy of FacingLogits over the
+/// 4 x B meshes of the batch) and `total` = `facing`; the other terms are zero.
+StepLosses ComputeFacingLosses(PoseTransferNet& net, const TrainingBatch& batch);
 
 }  // namespace posetransfer::pipeline
 

@@ -49,7 +49,7 @@ absl::Status TrainConfig::Validate() const {
   if (species != "humanoid" && species != "quadruped") {
     return absl::InvalidArgumentError("species must be humanoid or quadruped");
   }
-  if (steps < 1 || batch < 1 || points < 16 || learning_rate <= 0 || log_every < 1 ||
+  if (steps < 1 || facing_steps < 0 || batch < 1 || points < 16 || learning_rate <= 0 || log_every < 1 ||
       checkpoint_every < 1 || validate_every < 1 || validation_pairs < 0) {
     return absl::InvalidArgumentError(
         "steps, batch, points (>= 16), learning_rate and the intervals must be positive");
@@ -62,6 +62,7 @@ std::string TrainConfig::ToJson() const {
                       {"data", data},
                       {"species", species},
                       {"name", name},
+                      {"facing_steps", facing_steps},
                       {"steps", steps},
                       {"batch", batch},
                       {"points", points},
@@ -93,6 +94,7 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
   TrainConfig c;
   c.preset = preset;
   if (preset == "quick") {
+    c.facing_steps = 100;
     c.steps = 200;
     c.batch = 2;
     c.points = 384;
@@ -101,7 +103,8 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
     c.validate_every = 100;
     c.validation_pairs = 4;
   } else if (preset == "default") {
-    c.steps = 6000;
+    c.facing_steps = 2000;
+    c.steps = 3500;
     c.batch = 4;
     c.points = 1024;
     c.checkpoint_every = 200;
@@ -110,7 +113,9 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
   } else {
     return absl::NotFoundError(absl::StrCat("unknown preset '", preset, "' (quick, default)"));
   }
-  for (double f : {0.5, 0.7, 0.85, 0.95}) c.milestones.push_back(static_cast<int64_t>(f * c.steps));
+  for (double f : {0.5, 0.7, 0.85, 0.95}) {
+    c.milestones.push_back(c.facing_steps + static_cast<int64_t>(f * c.steps));
+  }
   return c;
 }
 
@@ -221,7 +226,8 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   double last_val = -1;
   auto start = std::chrono::steady_clock::now();
   const int64_t first_step = step;
-  while (step < config.steps) {
+  const int64_t total_steps = config.facing_steps + config.steps;
+  while (step < total_steps) {
     double lr = config.learning_rate;
     for (int64_t m : config.milestones) {
       if (step >= m) lr *= 0.3;
@@ -230,21 +236,23 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
       static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
     }
     const TrainingBatch batch = SampleBatch(set, config.batch, config.points, config.augment, rng);
-    const StepLosses l = ComputeLosses(net, batch, config.loss);
+    const StepLosses l = step < config.facing_steps ? ComputeFacingLosses(net, batch)
+                                                    : ComputeLosses(net, batch, config.loss);
     optimizer->zero_grad();
     l.total.backward();
     torch::nn::utils::clip_grad_norm_(net->parameters(), 1.0);
     optimizer->step();
     ++step;
-    if (step % config.validate_every == 0 || step == config.steps) {
+    if (step > config.facing_steps &&
+        ((step - config.facing_steps) % config.validate_every == 0 || step == total_steps)) {
       absl::StatusOr<double> val = ValidationPmd(net, config.data, list, config.validation_pairs);
       last_val = val.ok() ? *val : -1;
     }
-    if (step % config.log_every == 0 || step == config.steps) {
+    if (step % config.log_every == 0 || step == total_steps) {
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const double rate = (step - first_step) / std::max(seconds, 1e-9);
-      const double eta = (config.steps - step) / std::max(rate, 1e-9);
+      const double eta = (total_steps - step) / std::max(rate, 1e-9);
       const double values[] = {l.total.item<double>(), l.keypoint.item<double>(), l.skin.item<double>(),
                                l.cycle.item<double>(), l.self.item<double>(), l.edge.item<double>(),
                                l.facing.item<double>()};
@@ -256,7 +264,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
       for (int c = 0; c < 5; ++c) curves[c].push_back(values[c]);
       say(absl::StrFormat(
           "step %d/%d  loss %.4g (kp %.3g skin %.3g cycle %.3g self %.3g facing %.3g)  %.2f steps/s  ETA %.0f s%s",
-          step, config.steps, values[0], values[1], values[2], values[3], values[4], values[6], rate, eta,
+          step, total_steps, values[0], values[1], values[2], values[3], values[4], values[6], rate, eta,
           last_val >= 0 ? absl::StrFormat("  val PMD %.2f", last_val) : ""));
     }
     if (step % config.checkpoint_every == 0) PT_RETURN_IF_ERROR(save_checkpoint());

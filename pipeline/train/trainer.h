@@ -24,6 +24,9 @@ struct TrainConfig {
   std::string model_root = "models";
   std::string name;               // model name; defaults to the species
   std::string work_dir;           // checkpoints, CSV, PNG; defaults to work/<name>
+  /// Warm-up steps that train only the facing network (on the 4 x batch meshes of each
+  /// batch) before the `steps` of the whole model; milestones count from its end.
+  int64_t facing_steps = 0;
   int64_t steps = 1000;
   int batch = 4;
   int points = 1024;

@@ -174,6 +174,7 @@ TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
   config.data = root + "/data";
   config.model_root = root + "/models";
   config.work_dir = root + "/work";
+  config.facing_steps = 10;
   config.steps = 20;
   config.checkpoint_every = 10;
   config.validation_pairs = 1;
@@ -189,7 +190,7 @@ TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
                           Train(config, [&](const std::string& l) { lines.push_back(l); }));
   EXPECT_EQ(second.version, 2);
   bool resumed = false;
-  for (const std::string& l : lines) resumed |= l.find("at step 20") != std::string::npos;
+  for (const std::string& l : lines) resumed |= l.find("at step 30") != std::string::npos;
   EXPECT_TRUE(resumed);
   PT_ASSERT_OK_AND_ASSIGN(auto runner, PoseTransferRunner::Load(second.directory, {.threads = 1}));
   const synth::Character a = synth::BuildCharacter(Humanoid24Tree(), "a", 5);
