@@ -8,17 +8,33 @@
 
 #include "absl/strings/str_cat.h"
 #include "pipeline/common/status_macros.h"
+#include "pipeline/inference/transfer_with_network.h"
 #include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/model/model_repository.h"
 #include "pipeline/model/transfer.h"
 
 namespace posetransfer::pipeline {
+
+class MeshAnalysisHandle {
+ public:
+  MeshAnalysisHandle(MeshAnalysis analysis, at::Tensor weights, CanonicalFrame frame)
+      : analysis(std::move(analysis)), weights(std::move(weights)), frame(std::move(frame)) {}
+  const MeshAnalysis analysis;  // canonical frame, batch of one
+  const at::Tensor weights;     // (1, N, K)
+  const CanonicalFrame frame;
+};
+
 namespace {
 
 // The networks run in float; conversions go through the shared double helpers.
 at::Tensor PointsTensor(const Vertices& V) { return JointsToTensor(V).to(at::kFloat); }
 
 Vertices ToVertices(const at::Tensor& t) { return TensorToMatrix(t).cast<float>(); }
+
+AttributeValues ToWeights(const at::Tensor& t) {
+  const at::Tensor w = t.squeeze(0).contiguous();
+  return Eigen::Map<const AttributeValues>(w.data_ptr<float>(), w.size(0), w.size(1));
+}
 
 std::vector<Eigen::Matrix3d> ToRotations(const at::Tensor& R) {
   const at::Tensor c = R.to(at::kDouble).contiguous().view({-1, 3, 3});
@@ -30,17 +46,85 @@ std::vector<Eigen::Matrix3d> ToRotations(const at::Tensor& R) {
   return out;
 }
 
+// Runs `f`, turning any exception LibTorch throws into Internal.
+template <typename F>
+auto CatchTorch(const char* what, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const c10::Error& e) {
+    return absl::InternalError(absl::StrCat(what, " failed: ", e.what_without_backtrace()));
+  } catch (const std::exception& e) {
+    return absl::InternalError(absl::StrCat(what, " failed: ", e.what()));
+  }
+}
+
 }  // namespace
+
+absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Mesh& mesh,
+                                                  UpAxis up, const MeshLimits& limits) {
+  PT_RETURN_IF_ERROR(mesh.Validate(limits));
+  PT_ASSIGN_OR_RETURN(CanonicalFrame frame, FitCanonicalFrame(mesh.V, up));
+  return CatchTorch("analysis", [&]() -> absl::StatusOr<AnalysisResult> {
+    torch::NoGradGuard no_grad;
+    MeshAnalysis m = net->Analyze(PointsTensor(ToCanonical(mesh.V, frame)));
+    at::Tensor weights = net->Skin(m);
+    AnalysisResult out;
+    out.keypoints = FromCanonical(ToVertices(m.keypoints), frame).cast<double>();
+    out.weights = ToWeights(weights);
+    if (!out.keypoints.allFinite() || !out.weights.allFinite()) {
+      return absl::InternalError("the model produced non-finite keypoints or weights");
+    }
+    out.analysis = std::make_shared<const MeshAnalysisHandle>(std::move(m), std::move(weights),
+                                                               std::move(frame));
+    return out;
+  });
+}
+
+absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net,
+                                                 const MeshAnalysisHandle& source,
+                                                 const MeshAnalysisHandle& target,
+                                                 const TransferOptions& options) {
+  return CatchTorch("transfer", [&]() -> absl::StatusOr<RunnerResult> {
+    torch::NoGradGuard no_grad;
+    const TransferResult r = TransferPose(net, source.analysis, target.analysis, source.weights,
+                                          options.keep_source_orientation);
+    RunnerResult out;
+    out.V = FromCanonical(ToVertices(r.refined), source.frame);
+    if (!out.V.allFinite()) return absl::InternalError("the model produced non-finite vertices");
+    out.weights = ToWeights(r.weights);
+    out.source_keypoints =
+        FromCanonical(ToVertices(source.analysis.keypoints), source.frame).cast<double>();
+    out.target_keypoints =
+        FromCanonical(ToVertices(target.analysis.keypoints), target.frame).cast<double>();
+    out.result_keypoints = FromCanonical(ToVertices(r.joints), source.frame).cast<double>();
+    out.local_rotations = ToRotations(r.local_rotations);
+    out.global_rotations = ToRotations(r.global_rotations);
+    return out;
+  });
+}
+
+absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net, const Mesh& source,
+                                                 const Mesh& target,
+                                                 const TransferOptions& options,
+                                                 const MeshLimits& limits) {
+  PT_ASSIGN_OR_RETURN(const AnalysisResult s, AnalyzeWithNetwork(net, source, UpAxis::kPlusY, limits));
+  PT_ASSIGN_OR_RETURN(const AnalysisResult t, AnalyzeWithNetwork(net, target, UpAxis::kPlusY, limits));
+  return TransferWithNetwork(net, *s.analysis, *t.analysis, options);
+}
 
 struct PoseTransferRunner::State {
   LoadedModel model;
   RunnerOptions options;
+  std::vector<std::string> joint_names;
 };
 
 PoseTransferRunner::PoseTransferRunner(std::unique_ptr<State> state) : state_(std::move(state)) {}
 PoseTransferRunner::~PoseTransferRunner() = default;
 
 const std::string& PoseTransferRunner::tree() const { return state_->model.tree; }
+const std::vector<std::string>& PoseTransferRunner::joint_names() const {
+  return state_->joint_names;
+}
 const std::string& PoseTransferRunner::manifest_json() const {
   return state_->model.manifest_json;
 }
@@ -50,44 +134,23 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   auto state = std::make_unique<State>();
   state->options = options;
   PT_ASSIGN_OR_RETURN(state->model, LoadModelVersion(directory));
+  state->joint_names = state->model.net->tree().joint_names();
   at::set_num_threads(options.threads > 0
                           ? options.threads
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   return std::unique_ptr<PoseTransferRunner>(new PoseTransferRunner(std::move(state)));
 }
 
-absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net, const Mesh& source,
-                                                 const Mesh& target,
-                                                 const TransferOptions& options,
-                                                 const MeshLimits& limits) {
-  PT_RETURN_IF_ERROR(source.Validate(limits));
-  PT_RETURN_IF_ERROR(target.Validate(limits));
-  PT_ASSIGN_OR_RETURN(const CanonicalFrame source_frame,
-                      FitCanonicalFrame(source.V, options.source_up));
-  PT_ASSIGN_OR_RETURN(const CanonicalFrame target_frame,
-                      FitCanonicalFrame(target.V, options.target_up));
-  try {
-    torch::NoGradGuard no_grad;
-    const MeshAnalysis s = net->Analyze(PointsTensor(ToCanonical(source.V, source_frame)));
-    const MeshAnalysis t = net->Analyze(PointsTensor(ToCanonical(target.V, target_frame)));
-    const TransferResult r =
-        TransferPose(net, s, t, at::Tensor(), options.keep_source_orientation);
-    RunnerResult out;
-    out.V = FromCanonical(ToVertices(r.refined), source_frame);
-    if (!out.V.allFinite()) return absl::InternalError("the model produced non-finite vertices");
-    const at::Tensor w = r.weights.squeeze(0).contiguous();
-    out.weights = Eigen::Map<const AttributeValues>(w.data_ptr<float>(), w.size(0), w.size(1));
-    out.source_keypoints = FromCanonical(ToVertices(s.keypoints), source_frame).cast<double>();
-    out.target_keypoints = FromCanonical(ToVertices(t.keypoints), target_frame).cast<double>();
-    out.result_keypoints = FromCanonical(ToVertices(r.joints), source_frame).cast<double>();
-    out.local_rotations = ToRotations(r.local_rotations);
-    out.global_rotations = ToRotations(r.global_rotations);
-    return out;
-  } catch (const c10::Error& e) {
-    return absl::InternalError(absl::StrCat("transfer failed: ", e.what_without_backtrace()));
-  } catch (const std::exception& e) {
-    return absl::InternalError(absl::StrCat("transfer failed: ", e.what()));
-  }
+absl::StatusOr<AnalysisResult> PoseTransferRunner::Analyze(const Mesh& mesh, UpAxis up) const {
+  PoseTransferNet net = state_->model.net;
+  return AnalyzeWithNetwork(net, mesh, up, state_->options.limits);
+}
+
+absl::StatusOr<RunnerResult> PoseTransferRunner::Transfer(const MeshAnalysisHandle& source,
+                                                          const MeshAnalysisHandle& target,
+                                                          const TransferOptions& options) const {
+  PoseTransferNet net = state_->model.net;
+  return TransferWithNetwork(net, source, target, options);
 }
 
 absl::StatusOr<RunnerResult> PoseTransferRunner::Transfer(const Mesh& source, const Mesh& target,

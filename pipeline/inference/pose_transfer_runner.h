@@ -1,6 +1,9 @@
 // Inference: meshes in, deformed source + skinning weights + keypoints + joint rotations
 // out. Runs the networks at full resolution under NoGradGuard with an explicit thread
-// count; no exception crosses this interface.
+// count; no exception crosses this interface, and nothing here includes LibTorch.
+//
+// IMPORTANT: a runner is safe to use from many threads at once (the networks only read
+// their weights); the LibTorch thread count is process-wide and set by Load().
 #ifndef POSETRANSFER_PIPELINE_INFERENCE_POSE_TRANSFER_RUNNER_H_
 #define POSETRANSFER_PIPELINE_INFERENCE_POSE_TRANSFER_RUNNER_H_
 
@@ -15,7 +18,6 @@
 #include "pipeline/data/mesh_record.h"
 #include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/geometry/mesh.h"
-#include "pipeline/model/pose_transfer_net.h"
 
 namespace posetransfer::pipeline {
 
@@ -27,10 +29,19 @@ struct RunnerOptions {
 };
 
 struct TransferOptions {
-  UpAxis source_up = UpAxis::kPlusY;
-  UpAxis target_up = UpAxis::kPlusY;
   /// Keep the source's global orientation instead of taking the target's.
   bool keep_source_orientation = false;
+};
+
+/// One mesh as the networks see it: its canonical frame, keypoints, twists, features and
+/// skinning weights. Immutable once made, so one analysis can serve many transfers
+/// (a motion, or a cache of repeated sources) from several threads.
+class MeshAnalysisHandle;
+
+struct AnalysisResult {
+  std::shared_ptr<const MeshAnalysisHandle> analysis;
+  Keypoints keypoints;      // K by 3, the mesh's own frame and units
+  AttributeValues weights;  // #V by K, rows sum to 1, column k = bone of joint k
 };
 
 struct RunnerResult {
@@ -41,29 +52,32 @@ struct RunnerResult {
   std::vector<Eigen::Matrix3d> local_rotations, global_rotations;
 };
 
-/// The transfer itself for an already loaded network (used by the runner and by the
-/// trainer's validation); the caller owns thread settings. Validate()s both meshes with
-/// `limits` first.
-absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net, const Mesh& source,
-                                                 const Mesh& target,
-                                                 const TransferOptions& options,
-                                                 const MeshLimits& limits = {});
-
 class PoseTransferRunner {
  public:
-  /// Loads a model version directory (see model_repository.h).
+  /// Loads a model version directory (see model_repository.h). NotFound / DataLoss /
+  /// FailedPrecondition as LoadModelVersion.
   static absl::StatusOr<std::unique_ptr<PoseTransferRunner>> Load(const std::string& directory,
                                                                   const RunnerOptions& options);
   ~PoseTransferRunner();
   PoseTransferRunner(const PoseTransferRunner&) = delete;
   PoseTransferRunner& operator=(const PoseTransferRunner&) = delete;
 
-  /// The source in the target's pose. InvalidArgument / ResourceExhausted for meshes that
-  /// fail Validate(), Internal if the networks fail.
+  /// Keypoints and skinning weights of `mesh` (its up axis `up`). InvalidArgument /
+  /// ResourceExhausted for meshes that fail Validate(), Internal if the networks fail.
+  absl::StatusOr<AnalysisResult> Analyze(const Mesh& mesh, UpAxis up) const;
+
+  /// The analysed source in the analysed target's pose (both from this runner).
+  absl::StatusOr<RunnerResult> Transfer(const MeshAnalysisHandle& source,
+                                        const MeshAnalysisHandle& target,
+                                        const TransferOptions& options) const;
+
+  /// Analyze both (+Y up), then Transfer.
   absl::StatusOr<RunnerResult> Transfer(const Mesh& source, const Mesh& target,
                                         const TransferOptions& options) const;
 
+  /// The skeleton's name (e.g. "humanoid-24") and joint names in column order.
   const std::string& tree() const;
+  const std::vector<std::string>& joint_names() const;
   const std::string& manifest_json() const;
 
  private:

@@ -18,7 +18,7 @@
 #include "pipeline/common/status_macros.h"
 #include "pipeline/eval/pair_list.h"
 #include "pipeline/geometry/pose_metrics.h"
-#include "pipeline/inference/pose_transfer_runner.h"
+#include "pipeline/inference/transfer_with_network.h"
 #include "pipeline/render/plot.h"
 #include "pipeline/skeleton/standard_trees.h"
 
