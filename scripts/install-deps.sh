@@ -10,12 +10,16 @@ packages=(
   libtorch-dev libopenblas0-openmp libgloo-dev libssl-dev
   # gRPC + Protobuf + Abseil
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler libabsl-dev
+  # the server's /metrics endpoint
+  libcpp-httplib-dev
   # geometry and mesh codec
   libeigen3-dev libdraco-dev draco
   # procedural characters, data sidecars and previews
   libmeshoptimizer-dev nlohmann-json3-dev libpng-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # the independent Node.js gRPC client test (its npm packages install on first run)
+  nodejs npm
 )
 
 missing=()

@@ -1,6 +1,5 @@
-find_package(OpenSSL REQUIRED)
 add_library(posetransfer_model model_repository.cc pose_transfer_net.cc transfer.cc)
 target_include_directories(posetransfer_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posetransfer_model
   PUBLIC posetransfer_kinematics posetransfer_skeleton torch absl::status absl::statusor
-  PRIVATE posetransfer_common nlohmann_json::nlohmann_json OpenSSL::Crypto absl::strings)
+  PRIVATE posetransfer_common nlohmann_json::nlohmann_json absl::strings)

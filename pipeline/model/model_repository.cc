@@ -7,12 +7,12 @@
 #include <sstream>
 
 #include <nlohmann/json.hpp>
-#include <openssl/evp.h>
 #include <torch/serialize.h>
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "pipeline/common/file_io.h"
+#include "pipeline/common/sha256.h"
 #include "pipeline/common/status_macros.h"
 #include "pipeline/skeleton/standard_trees.h"
 
@@ -33,19 +33,6 @@ absl::Status Fsync(const std::string& path) {
 }
 
 }  // namespace
-
-std::string Sha256Hex(absl::string_view bytes) {
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int length = 0;
-  EVP_Digest(bytes.data(), bytes.size(), digest, &length, EVP_sha256(), nullptr);
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out;
-  for (unsigned int i = 0; i < length; ++i) {
-    out.push_back(kHex[digest[i] >> 4]);
-    out.push_back(kHex[digest[i] & 15]);
-  }
-  return out;
-}
 
 absl::StatusOr<PublishedModel> PublishModelVersion(const std::string& root,
                                                    const std::string& name,

@@ -18,9 +18,6 @@
 
 namespace posetransfer::pipeline {
 
-/// Lowercase hex SHA-256 of `bytes`.
-std::string Sha256Hex(absl::string_view bytes);
-
 struct PublishedModel {
   std::string directory;  // ROOT/<name>/<version>
   int64_t version = 0;

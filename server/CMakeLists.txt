@@ -1,0 +1,23 @@
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+
+# Everything but the gRPC service builds without gRPC headers; LibTorch stays behind the
+# runner's torch-free interface.
+add_library(posetransfer_server_core
+  analysis_cache.cc metrics.cc metrics_http.cc model_manager.cc model_source.cc
+  version_policy.cc work_queue.cc)
+target_include_directories(posetransfer_server_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(posetransfer_server_core
+  PUBLIC posetransfer_inference absl::status absl::statusor absl::synchronization absl::time
+  PRIVATE posetransfer_common nlohmann_json::nlohmann_json PkgConfig::HTTPLIB absl::strings)
+
+add_library(posetransfer_server
+  pose_transfer_server.cc pose_transfer_service.cc request_handler.cc status_conversion.cc)
+target_include_directories(posetransfer_server PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(posetransfer_server
+  PUBLIC posetransfer_server_core posetransfer_proto gRPC::grpc++
+  PRIVATE posetransfer_codec gRPC::grpc++_reflection absl::strings absl::str_format)
+
+add_executable(posetransfer-server server_main.cc)
+target_link_libraries(posetransfer-server PRIVATE posetransfer_server absl::flags
+  absl::flags_parse)

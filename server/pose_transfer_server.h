@@ -1,0 +1,75 @@
+// posetransfer-server assembled: model manager (hot reload), analysis cache, work
+// queue, the PoseTransfer service, grpc.health.v1 (overall and per model), server
+// reflection and the /metrics endpoint.
+#ifndef POSETRANSFER_SERVER_POSE_TRANSFER_SERVER_H_
+#define POSETRANSFER_SERVER_POSE_TRANSFER_SERVER_H_
+
+#include <memory>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "absl/time/time.h"
+#include "server/metrics.h"
+#include "server/model_manager.h"
+#include "server/request_handler.h"
+
+namespace posetransfer::server {
+
+struct ServerOptions {
+  /// gRPC listening address; port 0 picks a free port (see PoseTransferServer::port()).
+  std::string address = "127.0.0.1:50051";
+  std::string model_root = "models";
+  VersionPolicy policy;
+  absl::Duration poll_interval = absl::Seconds(2);
+  std::string default_model;
+  /// Largest request or response message.
+  int max_message_bytes = 64 << 20;
+  RequestLimits limits;
+  /// Workers running transfers, and how many admitted calls may wait for one.
+  int worker_threads = 2;
+  int queue_depth = 16;
+  /// LibTorch intra-op threads per transfer (0 = hardware concurrency / workers).
+  int torch_threads = 0;
+  /// Source analyses kept (0 disables the cache).
+  size_t analysis_cache_entries = 64;
+  /// "host:port" of /metrics, or "" for none.
+  std::string metrics_address;
+  bool log_requests = true;
+  /// Replaces the production loader (tests).
+  ModelLoader loader;
+
+  /// InvalidArgument naming the first bad field.
+  absl::Status Validate() const;
+};
+
+class PoseTransferServer {
+ public:
+  /// Binds, starts serving and starts loading models in the background (health is
+  /// NOT_SERVING until a model is available). Unavailable when the address is taken.
+  static absl::StatusOr<std::unique_ptr<PoseTransferServer>> Start(const ServerOptions& options);
+  /// Shutdown(zero) when not called before.
+  ~PoseTransferServer();
+
+  int port() const;
+  int metrics_port() const;
+  ModelManager& models();
+  MetricsRegistry& metrics();
+
+  /// Health NOT_SERVING, new calls UNAVAILABLE, then waits up to `drain` for admitted
+  /// calls to finish before stopping gRPC (calls still running then are cancelled).
+  /// Returns false if the drain timed out. Idempotent.
+  bool Shutdown(absl::Duration drain);
+
+  /// Blocks until Shutdown has stopped the server.
+  void Wait();
+
+ private:
+  struct Parts;
+  explicit PoseTransferServer(std::unique_ptr<Parts> parts);
+  void UpdateHealth();
+  std::unique_ptr<Parts> parts_;
+};
+
+}  // namespace posetransfer::server
+
+#endif  // POSETRANSFER_SERVER_POSE_TRANSFER_SERVER_H_

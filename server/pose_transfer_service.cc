@@ -1,0 +1,228 @@
+#include "server/pose_transfer_service.h"
+
+#include <chrono>
+#include <cstdio>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/time/clock.h"
+#include "server/status_conversion.h"
+
+namespace posetransfer::server {
+namespace {
+
+std::string CodeName(absl::StatusCode code) {
+  // gRPC's spelling (OK, INVALID_ARGUMENT, ...), shared by absl.
+  std::string name = absl::StatusCodeToString(code);
+  for (char& c : name) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  for (char& c : name) c = c == ' ' ? '_' : c;
+  return name;
+}
+
+std::string ModelDetail(const v1::ModelVersionId& id) {
+  return id.name().empty() ? "" : absl::StrCat(" model=", id.name(), "/", id.version());
+}
+
+}  // namespace
+
+CallControl ControlOf(grpc::CallbackServerContext* context) {
+  return {[context]() -> absl::Status {
+    const bool late = context->deadline() <= std::chrono::system_clock::now();
+    if (late) return absl::DeadlineExceededError("the call's deadline passed");
+    if (context->IsCancelled()) return absl::CancelledError("the client cancelled the call");
+    return absl::OkStatus();
+  }};
+}
+
+PoseTransferService::PoseTransferService(const RequestHandler& handler, WorkQueue& queue,
+                                         MetricsRegistry& metrics, bool log_requests)
+    : handler_(handler), queue_(queue), metrics_(metrics), log_requests_(log_requests) {}
+
+bool PoseTransferService::Begin() {
+  absl::MutexLock lock(&mu_);
+  if (draining_) return false;
+  ++in_flight_;
+  metrics_.Set("posetransfer_in_flight_requests", {}, in_flight_);
+  return true;
+}
+
+void PoseTransferService::End(const char* rpc, const std::string& peer, const std::string& detail,
+                              const absl::Status& status, absl::Time start) {
+  const double seconds = absl::ToDoubleSeconds(absl::Now() - start);
+  const std::string code = CodeName(status.code());
+  metrics_.Increment("posetransfer_requests_total", {{"rpc", rpc}, {"code", code}});
+  metrics_.Observe("posetransfer_request_seconds", {{"rpc", rpc}}, seconds);
+  if (log_requests_) {
+    std::string line = absl::StrFormat("rpc=%s peer=%s%s code=%s ms=%.1f", rpc, peer, detail, code,
+                                       seconds * 1e3);
+    if (!status.ok()) absl::StrAppend(&line, " error=\"", status.message(), "\"");
+    std::fprintf(stderr, "%s\n", line.c_str());
+  }
+  absl::MutexLock lock(&mu_);
+  --in_flight_;
+  metrics_.Set("posetransfer_in_flight_requests", {}, in_flight_);
+}
+
+void PoseTransferService::StartDraining() {
+  absl::MutexLock lock(&mu_);
+  draining_ = true;
+}
+
+bool PoseTransferService::WaitForCalls(absl::Time deadline) {
+  absl::MutexLock lock(&mu_);
+  auto idle = [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return in_flight_ == 0; };
+  return mu_.AwaitWithDeadline(absl::Condition(&idle), deadline);
+}
+
+int PoseTransferService::in_flight() const {
+  absl::MutexLock lock(&mu_);
+  return in_flight_;
+}
+
+static absl::Status Draining() {
+  return absl::UnavailableError("the server is shutting down; retry on another replica");
+}
+
+static absl::Status Busy() {
+  return absl::ResourceExhaustedError("the server's request queue is full; retry with backoff");
+}
+
+template <typename Work>
+grpc::ServerUnaryReactor* PoseTransferService::Unary(grpc::CallbackServerContext* context,
+                                                     const char* rpc, bool on_worker, Work work) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  const absl::Time start = absl::Now();
+  const std::string peer = context->peer();
+  if (!Begin()) {
+    reactor->Finish(ToGrpcStatus(Draining()));
+    metrics_.Increment("posetransfer_requests_total", {{"rpc", rpc}, {"code", "UNAVAILABLE"}});
+    return reactor;
+  }
+  auto run = [this, reactor, context, rpc, start, peer, work] {
+    std::string detail;
+    const absl::Status status = work(ControlOf(context), detail);
+    // Finish before End, so a drain waits for the answer to be handed to gRPC; the call's
+    // objects may be gone after Finish, and End uses none of them.
+    reactor->Finish(ToGrpcStatus(status));
+    End(rpc, peer, detail, status, start);
+  };
+  if (!on_worker) {
+    run();
+  } else if (!queue_.TrySubmit(run)) {
+    End(rpc, peer, "", Busy(), start);
+    reactor->Finish(ToGrpcStatus(Busy()));
+  }
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* PoseTransferService::Transfer(grpc::CallbackServerContext* context,
+                                                        const v1::TransferRequest* request,
+                                                        v1::TransferResponse* response) {
+  return Unary(context, "Transfer", true, [this, request, response](const CallControl& call,
+                                                                    std::string& detail) {
+    const absl::Status s = handler_.Transfer(*request, *response, call);
+    detail = ModelDetail(response->model());
+    return s;
+  });
+}
+
+grpc::ServerUnaryReactor* PoseTransferService::Analyze(grpc::CallbackServerContext* context,
+                                                       const v1::AnalyzeRequest* request,
+                                                       v1::AnalyzeResponse* response) {
+  return Unary(context, "Analyze", true, [this, request, response](const CallControl& call,
+                                                                   std::string& detail) {
+    const absl::Status s = handler_.Analyze(*request, *response, call);
+    detail = ModelDetail(response->model());
+    return s;
+  });
+}
+
+grpc::ServerUnaryReactor* PoseTransferService::ListModels(grpc::CallbackServerContext* context,
+                                                          const v1::ListModelsRequest* request,
+                                                          v1::ListModelsResponse* response) {
+  return Unary(context, "ListModels", false,
+               [this, response](const CallControl&, std::string&) {
+                 return handler_.ListModels(*response);
+               });
+}
+
+grpc::ServerUnaryReactor* PoseTransferService::GetModelStatus(
+    grpc::CallbackServerContext* context, const v1::GetModelStatusRequest* request,
+    v1::ModelStatus* response) {
+  return Unary(context, "GetModelStatus", false,
+               [this, request, response](const CallControl&, std::string&) {
+                 return handler_.GetModelStatus(*request, *response);
+               });
+}
+
+// Streams one frame per target. The worker computes a frame, starts its write and waits
+// for OnWriteDone before computing the next, so at most one frame is buffered.
+class PoseTransferService::MotionReactor final
+    : public grpc::ServerWriteReactor<v1::TransferMotionFrame> {
+ public:
+  MotionReactor(PoseTransferService* service, grpc::CallbackServerContext* context,
+                const v1::TransferMotionRequest* request)
+      : service_(service), context_(context), request_(request), peer_(context->peer()) {
+    if (!service_->Begin()) {
+      service_->metrics_.Increment("posetransfer_requests_total",
+                                   {{"rpc", "TransferMotion"}, {"code", "UNAVAILABLE"}});
+      Finish(ToGrpcStatus(Draining()));
+      return;
+    }
+    if (!service_->queue_.TrySubmit([this] { Run(); })) {
+      service_->End("TransferMotion", peer_, "", Busy(), start_);
+      Finish(ToGrpcStatus(Busy()));
+    }
+  }
+
+  void OnWriteDone(bool ok) override {
+    absl::MutexLock lock(&mu_);
+    writing_ = false;
+    write_ok_ = ok;
+  }
+  void OnDone() override { delete this; }
+
+ private:
+  void Run() {
+    std::string detail;
+    int frames = 0;
+    const absl::Status status = service_->handler_.TransferMotion(
+        *request_, ControlOf(context_), [&](v1::TransferMotionFrame& frame) {
+          if (detail.empty()) detail = ModelDetail(frame.model());
+          {
+            absl::MutexLock lock(&mu_);
+            frame_ = std::move(frame);
+            writing_ = true;
+          }
+          StartWrite(&frame_);
+          absl::MutexLock lock(&mu_);
+          mu_.Await(absl::Condition(
+              +[](bool* writing) { return !*writing; }, &writing_));
+          ++frames;
+          return write_ok_;
+        });
+    // OnDone may delete this as soon as Finish is called: End with copies.
+    PoseTransferService* service = service_;
+    const std::string peer = peer_;
+    const absl::Time start = start_;
+    Finish(ToGrpcStatus(status));
+    service->End("TransferMotion", peer, absl::StrCat(detail, " frames=", frames), status, start);
+  }
+
+  PoseTransferService* const service_;
+  grpc::CallbackServerContext* const context_;
+  const v1::TransferMotionRequest* const request_;
+  const std::string peer_;
+  const absl::Time start_ = absl::Now();
+  absl::Mutex mu_;
+  v1::TransferMotionFrame frame_;
+  bool writing_ ABSL_GUARDED_BY(mu_) = false;
+  bool write_ok_ ABSL_GUARDED_BY(mu_) = true;
+};
+
+grpc::ServerWriteReactor<v1::TransferMotionFrame>* PoseTransferService::TransferMotion(
+    grpc::CallbackServerContext* context, const v1::TransferMotionRequest* request) {
+  return new MotionReactor(this, context, request);
+}
+
+}  // namespace posetransfer::server

@@ -1,0 +1,334 @@
+#include "server/request_handler.h"
+
+#include <algorithm>
+#include <numeric>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "pipeline/codec/draco_codec.h"
+#include "pipeline/common/status_macros.h"
+#include "server/status_conversion.h"
+
+namespace posetransfer::server {
+namespace {
+
+using pipeline::AnalysisResult;
+
+double MillisSince(absl::Time start) { return absl::ToDoubleMilliseconds(absl::Now() - start); }
+
+struct DecodedMesh {
+  pipeline::Mesh mesh;
+  pipeline::UpAxis up = pipeline::UpAxis::kPlusY;
+};
+
+absl::StatusOr<DecodedMesh> DecodeMesh(const v1::Mesh& in, const std::string& field,
+                                       const RequestLimits& limits) {
+  DecodedMesh out;
+  const int axis = in.up_axis();
+  if (axis < 0 || axis > v1::UP_AXIS_MINUS_X) {
+    return WithField(absl::InvalidArgumentError(absl::StrCat("unknown up axis ", axis)),
+                     field + ".up_axis");
+  }
+  // The proto's axes 1..6 are pipeline::UpAxis in the same order; 0 means +Y.
+  out.up = static_cast<pipeline::UpAxis>(std::max(axis, 1) - 1);
+  if (in.draco().empty()) {
+    return WithField(absl::InvalidArgumentError("empty; send a Draco-encoded triangle mesh"),
+                     field + ".draco");
+  }
+  pipeline::DracoDecodeOptions options;
+  options.max_bytes = limits.max_mesh_bytes;
+  options.limits.max_vertices = limits.max_vertices;
+  options.limits.max_faces = 2 * limits.max_vertices;
+  absl::StatusOr<pipeline::AttributedMesh> decoded = pipeline::DecodeDraco(in.draco(), options);
+  if (!decoded.ok()) return WithField(decoded.status(), field + ".draco");
+  out.mesh = std::move(decoded->mesh);
+  return out;
+}
+
+struct OutputFormat {
+  v1::WeightsFormat weights = v1::WEIGHTS_FORMAT_SPARSE;
+  int top_k = 4;
+  int position_bits = 0;
+};
+
+absl::StatusOr<OutputFormat> CheckOutput(const v1::OutputOptions& in, int joints,
+                                         const std::string& field) {
+  OutputFormat out;
+  switch (in.weights_format()) {
+    case v1::WEIGHTS_FORMAT_UNSPECIFIED:
+    case v1::WEIGHTS_FORMAT_SPARSE:
+      break;
+    case v1::WEIGHTS_FORMAT_DENSE:
+    case v1::WEIGHTS_FORMAT_NONE:
+      out.weights = in.weights_format();
+      break;
+    default:
+      return WithField(absl::InvalidArgumentError(
+                           absl::StrCat("unknown weights format ", in.weights_format())),
+                       field + ".weights_format");
+  }
+  if (in.top_k() != 0) out.top_k = in.top_k();
+  if (out.top_k < 1 || out.top_k > joints) {
+    return WithField(absl::InvalidArgumentError(absl::StrCat(
+                         "top_k must be in [1, ", joints, "] for this model, got ", in.top_k())),
+                     field + ".top_k");
+  }
+  out.top_k = std::min(out.top_k, joints);
+  if (in.position_bits() != 0 && (in.position_bits() < 8 || in.position_bits() > 30)) {
+    return WithField(absl::InvalidArgumentError(absl::StrCat(
+                         "position_bits must be 0 (lossless) or in [8, 30], got ", in.position_bits())),
+                     field + ".position_bits");
+  }
+  out.position_bits = in.position_bits();
+  return out;
+}
+
+void FillWeights(const pipeline::AttributeValues& W, const std::vector<std::string>& names,
+                 const OutputFormat& format, v1::SkinningWeights& out) {
+  if (format.weights == v1::WEIGHTS_FORMAT_NONE) return;
+  const int64_t n = W.rows(), k = W.cols();
+  for (const std::string& name : names) out.add_joint_names(name);
+  out.set_num_vertices(static_cast<int32_t>(n));
+  if (format.weights == v1::WEIGHTS_FORMAT_DENSE) {
+    out.mutable_dense()->Reserve(static_cast<int>(n * k));
+    for (int64_t i = 0; i < n; ++i) {
+      for (int64_t j = 0; j < k; ++j) out.add_dense(W(i, j));
+    }
+    return;
+  }
+  out.set_top_k(format.top_k);
+  std::vector<int> order(static_cast<size_t>(k));
+  for (int64_t i = 0; i < n; ++i) {
+    std::iota(order.begin(), order.end(), 0);
+    std::partial_sort(order.begin(), order.begin() + format.top_k, order.end(),
+                      [&](int a, int b) { return W(i, a) > W(i, b); });
+    float sum = 0;
+    for (int t = 0; t < format.top_k; ++t) sum += W(i, order[t]);
+    for (int t = 0; t < format.top_k; ++t) {
+      out.add_joints(static_cast<uint32_t>(order[t]));
+      out.add_weights(sum > 0 ? W(i, order[t]) / sum : 1.0f / format.top_k);
+    }
+  }
+}
+
+void FillKeypoints(const pipeline::Keypoints& K, const std::vector<std::string>& names,
+                   v1::Keypoints& out) {
+  for (const std::string& name : names) out.add_joint_names(name);
+  for (int64_t j = 0; j < K.rows(); ++j) {
+    for (int c = 0; c < 3; ++c) out.add_positions(static_cast<float>(K(j, c)));
+  }
+}
+
+void FillRotations(const pipeline::RunnerResult& r, const std::vector<std::string>& names,
+                   v1::JointRotations& out) {
+  for (const std::string& name : names) out.add_joint_names(name);
+  for (size_t j = 0; j < r.local_rotations.size(); ++j) {
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b < 3; ++b) {
+        out.add_local(static_cast<float>(r.local_rotations[j](a, b)));
+        out.add_global(static_cast<float>(r.global_rotations[j](a, b)));
+      }
+    }
+  }
+}
+
+void FillModel(const ServableHandle& h, v1::ModelVersionId& out) {
+  out.set_name(h.name);
+  out.set_version(h.version);
+}
+
+absl::StatusOr<ServableHandle> GetModel(const ModelManager& models, const v1::ModelSpec& spec) {
+  absl::StatusOr<ServableHandle> h = models.Get(spec.name(), spec.version());
+  if (!h.ok()) return WithField(h.status(), "model");
+  return h;
+}
+
+// The deformed source as sequential Draco (keeps the vertex order) with the source's faces.
+absl::StatusOr<std::string> EncodeResult(const pipeline::Mesh& source, const pipeline::Vertices& V,
+                                         const OutputFormat& format) {
+  pipeline::Mesh out;
+  out.V = V;
+  out.F = source.F;
+  pipeline::DracoEncodeOptions options;
+  options.method = pipeline::DracoMethod::kSequential;
+  options.position_bits = format.position_bits;
+  return pipeline::EncodeDraco(out, {}, options);
+}
+
+}  // namespace
+
+// Decodes, then analyses (or finds in the cache) one mesh of a request.
+static absl::StatusOr<std::shared_ptr<const AnalysisResult>> AnalyzeMesh(
+    const ServableHandle& model, const v1::Mesh& proto, const DecodedMesh& mesh,
+    const std::string& field, AnalysisCache& cache, MetricsRegistry& metrics, bool use_cache,
+    v1::Timings& timings) {
+  const absl::Time start = absl::Now();
+  std::string key;
+  if (use_cache) {
+    key = AnalysisCache::Key(model.name, model.version, proto.up_axis(), proto.draco());
+    if (std::shared_ptr<const AnalysisResult> hit = cache.Find(key)) {
+      metrics.Increment("posetransfer_analysis_cache_total", {{"result", "hit"}});
+      timings.set_source_cache_hit(true);
+      return hit;
+    }
+    metrics.Increment("posetransfer_analysis_cache_total", {{"result", "miss"}});
+  }
+  absl::StatusOr<AnalysisResult> a = model.runner->Analyze(mesh.mesh, mesh.up);
+  if (!a.ok()) return WithField(a.status(), field);
+  auto shared = std::make_shared<const AnalysisResult>(*std::move(a));
+  if (use_cache) cache.Insert(key, shared);
+  timings.set_analyze_ms(timings.analyze_ms() + MillisSince(start));
+  return shared;
+}
+
+absl::Status RequestHandler::Transfer(const v1::TransferRequest& request,
+                                      v1::TransferResponse& response,
+                                      const CallControl& call) const {
+  const absl::Time start = absl::Now();
+  v1::Timings& timings = *response.mutable_timings();
+  PT_ASSIGN_OR_RETURN(const ServableHandle model, GetModel(models_, request.model()));
+  const std::vector<std::string>& names = model.runner->joint_names();
+  PT_ASSIGN_OR_RETURN(const OutputFormat format,
+                      CheckOutput(request.options().output(), static_cast<int>(names.size()),
+                                  "options.output"));
+  PT_ASSIGN_OR_RETURN(const DecodedMesh source, DecodeMesh(request.source(), "source", limits_));
+  PT_ASSIGN_OR_RETURN(const DecodedMesh target, DecodeMesh(request.target(), "target", limits_));
+  timings.set_decode_ms(MillisSince(start));
+  PT_RETURN_IF_ERROR(call.check());
+  PT_ASSIGN_OR_RETURN(const auto s, AnalyzeMesh(model, request.source(), source, "source", cache_,
+                                                metrics_, /*use_cache=*/true, timings));
+  PT_RETURN_IF_ERROR(call.check());
+  PT_ASSIGN_OR_RETURN(const auto t, AnalyzeMesh(model, request.target(), target, "target", cache_,
+                                                metrics_, /*use_cache=*/false, timings));
+  PT_RETURN_IF_ERROR(call.check());
+  const absl::Time transfer_start = absl::Now();
+  pipeline::TransferOptions options;
+  options.keep_source_orientation = request.options().keep_source_orientation();
+  PT_ASSIGN_OR_RETURN(const pipeline::RunnerResult r,
+                      model.runner->Transfer(*s->analysis, *t->analysis, options));
+  timings.set_transfer_ms(MillisSince(transfer_start));
+  const absl::Time encode_start = absl::Now();
+  PT_ASSIGN_OR_RETURN(*response.mutable_deformed_draco(), EncodeResult(source.mesh, r.V, format));
+  FillWeights(r.weights, names, format, *response.mutable_weights());
+  FillKeypoints(r.source_keypoints, names, *response.mutable_source_keypoints());
+  FillKeypoints(r.target_keypoints, names, *response.mutable_target_keypoints());
+  FillKeypoints(r.result_keypoints, names, *response.mutable_result_keypoints());
+  FillRotations(r, names, *response.mutable_rotations());
+  FillModel(model, *response.mutable_model());
+  timings.set_encode_ms(MillisSince(encode_start));
+  timings.set_total_ms(MillisSince(start));
+  return absl::OkStatus();
+}
+
+absl::Status RequestHandler::TransferMotion(
+    const v1::TransferMotionRequest& request, const CallControl& call,
+    const std::function<bool(v1::TransferMotionFrame&)>& emit) const {
+  if (request.targets_size() == 0) {
+    return WithField(absl::InvalidArgumentError("a motion needs at least one target"), "targets");
+  }
+  if (request.targets_size() > limits_.max_targets_per_motion) {
+    return WithField(absl::ResourceExhaustedError(absl::StrCat(
+                         request.targets_size(), " targets; this server takes at most ",
+                         limits_.max_targets_per_motion, " per call: split the motion")),
+                     "targets");
+  }
+  PT_ASSIGN_OR_RETURN(const ServableHandle model, GetModel(models_, request.model()));
+  const std::vector<std::string>& names = model.runner->joint_names();
+  PT_ASSIGN_OR_RETURN(const OutputFormat format,
+                      CheckOutput(request.options().output(), static_cast<int>(names.size()),
+                                  "options.output"));
+  absl::Time start = absl::Now();
+  PT_ASSIGN_OR_RETURN(const DecodedMesh source, DecodeMesh(request.source(), "source", limits_));
+  v1::Timings source_timings;
+  source_timings.set_decode_ms(MillisSince(start));
+  PT_ASSIGN_OR_RETURN(const auto s, AnalyzeMesh(model, request.source(), source, "source", cache_,
+                                                metrics_, /*use_cache=*/true, source_timings));
+  pipeline::TransferOptions options;
+  options.keep_source_orientation = request.options().keep_source_orientation();
+  for (int i = 0; i < request.targets_size(); ++i) {
+    PT_RETURN_IF_ERROR(call.check());
+    v1::TransferMotionFrame frame;
+    v1::Timings& timings = *frame.mutable_timings();
+    if (i == 0) timings = source_timings;
+    const absl::Time frame_start = absl::Now();
+    const std::string field = absl::StrCat("targets[", i, "]");
+    PT_ASSIGN_OR_RETURN(const DecodedMesh target, DecodeMesh(request.targets(i), field, limits_));
+    timings.set_decode_ms(timings.decode_ms() + MillisSince(frame_start));
+    PT_ASSIGN_OR_RETURN(const auto t, AnalyzeMesh(model, request.targets(i), target, field, cache_,
+                                                  metrics_, /*use_cache=*/false, timings));
+    const absl::Time transfer_start = absl::Now();
+    PT_ASSIGN_OR_RETURN(const pipeline::RunnerResult r,
+                        model.runner->Transfer(*s->analysis, *t->analysis, options));
+    timings.set_transfer_ms(MillisSince(transfer_start));
+    const absl::Time encode_start = absl::Now();
+    PT_ASSIGN_OR_RETURN(*frame.mutable_deformed_draco(), EncodeResult(source.mesh, r.V, format));
+    frame.set_index(i);
+    if (i == 0) {
+      FillWeights(r.weights, names, format, *frame.mutable_weights());
+      FillKeypoints(r.source_keypoints, names, *frame.mutable_source_keypoints());
+    }
+    FillKeypoints(r.target_keypoints, names, *frame.mutable_target_keypoints());
+    FillKeypoints(r.result_keypoints, names, *frame.mutable_result_keypoints());
+    FillRotations(r, names, *frame.mutable_rotations());
+    FillModel(model, *frame.mutable_model());
+    timings.set_encode_ms(MillisSince(encode_start));
+    timings.set_total_ms(MillisSince(i == 0 ? start : frame_start));
+    if (!emit(frame)) return absl::CancelledError("the client stopped reading the motion");
+  }
+  return absl::OkStatus();
+}
+
+absl::Status RequestHandler::Analyze(const v1::AnalyzeRequest& request,
+                                     v1::AnalyzeResponse& response,
+                                     const CallControl& call) const {
+  const absl::Time start = absl::Now();
+  v1::Timings& timings = *response.mutable_timings();
+  PT_ASSIGN_OR_RETURN(const ServableHandle model, GetModel(models_, request.model()));
+  const std::vector<std::string>& names = model.runner->joint_names();
+  PT_ASSIGN_OR_RETURN(const OutputFormat format,
+                      CheckOutput(request.output(), static_cast<int>(names.size()), "output"));
+  PT_ASSIGN_OR_RETURN(const DecodedMesh mesh, DecodeMesh(request.mesh(), "mesh", limits_));
+  timings.set_decode_ms(MillisSince(start));
+  PT_RETURN_IF_ERROR(call.check());
+  PT_ASSIGN_OR_RETURN(const auto a, AnalyzeMesh(model, request.mesh(), mesh, "mesh", cache_,
+                                                metrics_, /*use_cache=*/true, timings));
+  FillKeypoints(a->keypoints, names, *response.mutable_keypoints());
+  FillWeights(a->weights, names, format, *response.mutable_weights());
+  FillModel(model, *response.mutable_model());
+  timings.set_total_ms(MillisSince(start));
+  return absl::OkStatus();
+}
+
+static void FillStatus(const ModelState& state, v1::ModelStatus& out) {
+  out.set_name(state.name);
+  for (const VersionState& v : state.versions) {
+    v1::VersionStatus& s = *out.add_versions();
+    s.set_version(v.version);
+    switch (v.state) {
+      case VersionState::State::kLoading: s.set_state(v1::VersionStatus::LOADING); break;
+      case VersionState::State::kAvailable: s.set_state(v1::VersionStatus::AVAILABLE); break;
+      case VersionState::State::kFailed: s.set_state(v1::VersionStatus::FAILED); break;
+      case VersionState::State::kUnloaded: s.set_state(v1::VersionStatus::UNLOADED); break;
+    }
+    s.set_reason(v.reason);
+    s.set_skeleton(v.tree);
+    for (const std::string& j : v.joint_names) s.add_joint_names(j);
+    s.set_metrics_json(v.metrics_json);
+  }
+}
+
+absl::Status RequestHandler::ListModels(v1::ListModelsResponse& response) const {
+  for (const ModelState& state : models_.States()) FillStatus(state, *response.add_models());
+  return absl::OkStatus();
+}
+
+absl::Status RequestHandler::GetModelStatus(const v1::GetModelStatusRequest& request,
+                                            v1::ModelStatus& response) const {
+  absl::StatusOr<ModelState> state = models_.StateOf(request.name());
+  if (!state.ok()) return WithField(state.status(), "name");
+  FillStatus(*state, response);
+  return absl::OkStatus();
+}
+
+}  // namespace posetransfer::server

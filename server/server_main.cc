@@ -1,0 +1,89 @@
+// posetransfer-server: flags -> ServerOptions -> serve until SIGTERM/SIGINT, then drain.
+#include <csignal>
+#include <cstdio>
+
+#include "absl/flags/flag.h"
+#include "absl/flags/parse.h"
+#include "absl/flags/usage.h"
+#include "absl/time/time.h"
+#include "server/pose_transfer_server.h"
+
+ABSL_FLAG(std::string, address, "127.0.0.1:50051", "gRPC listening address (host:port)");
+ABSL_FLAG(std::string, model_root, "models", "model repository: ROOT/<name>/<version>/");
+ABSL_FLAG(double, poll_interval, 2.0, "seconds between repository scans (inotify wakes sooner)");
+ABSL_FLAG(std::string, version_policy, "latest", "latest, or pinned:N");
+ABSL_FLAG(std::string, default_model, "", "model for requests without a name (default: the only one)");
+ABSL_FLAG(int, max_message_bytes, 64 << 20, "largest request or response");
+ABSL_FLAG(int64_t, max_vertices, 200000, "most vertices per mesh");
+ABSL_FLAG(int, max_targets, 256, "most targets per TransferMotion call");
+ABSL_FLAG(int, worker_threads, 2, "threads running transfers");
+ABSL_FLAG(int, queue_depth, 16, "admitted calls that may wait for a worker");
+ABSL_FLAG(int, torch_threads, 0, "LibTorch threads (0 = cores / workers)");
+ABSL_FLAG(int, cache_entries, 64, "source analyses kept for repeated sources (0 = off)");
+ABSL_FLAG(std::string, metrics_address, "", "host:port for Prometheus /metrics ('' = off)");
+ABSL_FLAG(double, drain_seconds, 10.0, "on SIGTERM, how long in-flight calls may finish");
+ABSL_FLAG(bool, log_requests, true, "one log line per request on stderr");
+
+namespace {
+
+int Run() {
+  using posetransfer::server::PoseTransferServer;
+  using posetransfer::server::ServerOptions;
+  ServerOptions o;
+  o.address = absl::GetFlag(FLAGS_address);
+  o.model_root = absl::GetFlag(FLAGS_model_root);
+  o.poll_interval = absl::Seconds(absl::GetFlag(FLAGS_poll_interval));
+  absl::StatusOr<posetransfer::server::VersionPolicy> policy =
+      posetransfer::server::VersionPolicy::Parse(absl::GetFlag(FLAGS_version_policy));
+  if (!policy.ok()) {
+    std::fprintf(stderr, "posetransfer-server: %s\n", policy.status().ToString().c_str());
+    return 2;
+  }
+  o.policy = *policy;
+  o.default_model = absl::GetFlag(FLAGS_default_model);
+  o.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
+  o.limits.max_mesh_bytes = o.max_message_bytes;
+  o.limits.max_vertices = absl::GetFlag(FLAGS_max_vertices);
+  o.limits.max_targets_per_motion = absl::GetFlag(FLAGS_max_targets);
+  o.worker_threads = absl::GetFlag(FLAGS_worker_threads);
+  o.queue_depth = absl::GetFlag(FLAGS_queue_depth);
+  o.torch_threads = absl::GetFlag(FLAGS_torch_threads);
+  o.analysis_cache_entries = static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_cache_entries)));
+  o.metrics_address = absl::GetFlag(FLAGS_metrics_address);
+  o.log_requests = absl::GetFlag(FLAGS_log_requests);
+
+  // Signals go to the thread that waits for them, not to gRPC's or LibTorch's threads.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  absl::StatusOr<std::unique_ptr<PoseTransferServer>> server = PoseTransferServer::Start(o);
+  if (!server.ok()) {
+    std::fprintf(stderr, "posetransfer-server: %s\n", server.status().ToString().c_str());
+    return 1;
+  }
+  std::fprintf(stderr, "posetransfer-server listening on port %d, models from %s%s\n",
+               (*server)->port(), o.model_root.c_str(),
+               o.metrics_address.empty()
+                   ? ""
+                   : (", metrics on port " + std::to_string((*server)->metrics_port())).c_str());
+  int signal = 0;
+  sigwait(&signals, &signal);
+  const double drain = absl::GetFlag(FLAGS_drain_seconds);
+  std::fprintf(stderr, "posetransfer-server: signal %d, draining for up to %.1f s\n", signal, drain);
+  const bool drained = (*server)->Shutdown(absl::Seconds(drain));
+  std::fprintf(stderr, "posetransfer-server: %s\n",
+               drained ? "drained, exiting" : "drain timed out; remaining calls cancelled");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  absl::SetProgramUsageMessage(
+      "posetransfer-server --address 127.0.0.1:50051 --model_root models [flags]");
+  absl::ParseCommandLine(argc, argv);
+  return Run();
+}
