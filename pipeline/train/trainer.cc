@@ -42,6 +42,20 @@ std::string TensorString(const at::Tensor& t) {
   return std::string(reinterpret_cast<const char*>(c.data_ptr<uint8_t>()), c.numel());
 }
 
+// Whether a checkpoint written under `saved` can continue under `current`: everything
+// but the step budget and its learning-rate milestones must match, so a run can be
+// extended or cut short and resumed.
+bool SameModelAndData(const std::string& saved, const std::string& current) {
+  nlohmann::json a = nlohmann::json::parse(saved, nullptr, /*allow_exceptions=*/false);
+  nlohmann::json b = nlohmann::json::parse(current, nullptr, /*allow_exceptions=*/false);
+  if (a.is_discarded() || b.is_discarded()) return false;
+  for (nlohmann::json* j : {&a, &b}) {
+    j->erase("steps");
+    j->erase("milestones");
+  }
+  return a == b;
+}
+
 }  // namespace
 
 absl::Status TrainConfig::Validate() const {
@@ -104,7 +118,7 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
     c.validation_pairs = 4;
   } else if (preset == "default") {
     c.facing_steps = 2000;
-    c.steps = 3500;
+    c.steps = 2500;
     c.batch = 4;
     c.points = 1024;
     c.checkpoint_every = 200;
@@ -177,7 +191,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
       archive.load_from(checkpoint);
       at::Tensor saved_config, saved_step, saved_rng;
       archive.read("config", saved_config);
-      if (TensorString(saved_config) == config_json) {
+      if (SameModelAndData(TensorString(saved_config), config_json)) {
         net->load(archive);
         torch::serialize::InputArchive optimizer_archive;
         archive.read("optimizer", optimizer_archive);

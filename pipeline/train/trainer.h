@@ -54,7 +54,7 @@ struct TrainConfig {
 absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset);
 
 /// Trains (resuming from work_dir/checkpoint.pt when it exists and matches the
-/// configuration), then publishes a version. `progress` gets one line per log step.
+/// configuration in everything but `steps` and `milestones`), then publishes a version. `progress` gets one line per log step.
 absl::StatusOr<PublishedModel> Train(const TrainConfig& config,
                                      const std::function<void(const std::string&)>& progress);
 
