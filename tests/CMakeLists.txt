@@ -58,6 +58,14 @@ if(POSETRANSFER_WITH_TORCH)
       pipeline/synth/isosurface_test.cc
       pipeline/synth/poses_test.cc
     LIBS posetransfer_synth posetransfer_eval)
+  add_library(posetransfer_testing_models STATIC testing/test_models.cc)
+  target_link_libraries(posetransfer_testing_models PUBLIC posetransfer_model absl::statusor)
+  posetransfer_add_test(server_test LABEL torch
+    SOURCES
+      server/pose_transfer_server_test.cc
+      server/server_parts_test.cc
+      server/version_policy_test.cc
+    LIBS posetransfer_server posetransfer_codec posetransfer_testing_models PkgConfig::HTTPLIB)
   posetransfer_add_test(model_test LABEL torch
     SOURCES pipeline/model/model_test.cc
     LIBS posetransfer_train posetransfer_model posetransfer_inference posetransfer_synth)

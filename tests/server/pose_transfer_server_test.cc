@@ -1,0 +1,460 @@
+// The server in process, through real gRPC channels: every RPC, every error path, hot
+// reload under load, draining on shutdown, health and /metrics.
+#include "server/pose_transfer_server.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include <gmock/gmock.h>
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <httplib.h>
+
+#include "google/rpc/error_details.pb.h"
+#include "google/rpc/status.pb.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "pipeline/codec/draco_codec.h"
+#include "posetransfer/v1/posetransfer.grpc.pb.h"
+#include "tests/testing/test_meshes.h"
+#include "tests/testing/test_models.h"
+
+namespace posetransfer::server {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+// A tall icosphere (about humanoid proportions after canonicalisation).
+pipeline::Mesh Body(int subdivisions) {
+  pipeline::Mesh m = testing::Icosphere(subdivisions);
+  m.V.col(1) *= 3.0f;
+  return m;
+}
+
+std::string Draco(const pipeline::Mesh& m) { return *pipeline::EncodeDraco(m, {}); }
+
+// A valid sequential lossless bitstream whose first x coordinate is NaN.
+std::string DracoWithNan() {
+  pipeline::Mesh m = Body(1);
+  const float marker = 1234.5f;
+  m.V(0, 0) = marker;
+  std::string bytes = Draco(m);
+  char pattern[4], nan[4];
+  std::memcpy(pattern, &marker, 4);
+  const float q = std::nanf("");
+  std::memcpy(nan, &q, 4);
+  const size_t at = bytes.find(std::string(pattern, 4));
+  EXPECT_NE(at, std::string::npos);
+  if (at != std::string::npos) bytes.replace(at, 4, std::string(nan, 4));
+  return bytes;
+}
+
+v1::Mesh ProtoMesh(const std::string& draco) {
+  v1::Mesh m;
+  m.set_draco(draco);
+  return m;
+}
+
+// The field named by the BadRequest details of `status`, or "".
+std::string BadField(const grpc::Status& status) {
+  google::rpc::Status details;
+  if (!details.ParseFromString(status.error_details()) || details.details_size() == 0) return "";
+  google::rpc::BadRequest bad;
+  if (!details.details(0).UnpackTo(&bad) || bad.field_violations_size() == 0) return "";
+  return bad.field_violations(0).field();
+}
+
+class ServerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = (fs::temp_directory_path() /
+             ("pt_server_" + std::to_string(::getpid()) + "_" +
+              ::testing::UnitTest::GetInstance()->current_test_info()->name()))
+                .string();
+    fs::remove_all(root_);
+    ASSERT_TRUE(testing::PublishTinyModel(root_, "humanoid").ok());
+  }
+  void TearDown() override {
+    server_.reset();
+    fs::remove_all(root_);
+  }
+
+  void Start(ServerOptions options = {}) {
+    options.address = "127.0.0.1:0";
+    options.model_root = root_;
+    options.poll_interval = absl::Milliseconds(100);
+    options.log_requests = false;
+    options.torch_threads = 1;
+    auto server = PoseTransferServer::Start(options);
+    ASSERT_TRUE(server.ok()) << server.status();
+    server_ = *std::move(server);
+    ASSERT_TRUE(server_->models().WaitForIdle(absl::Seconds(60)));
+    grpc::ChannelArguments args;
+    args.SetMaxReceiveMessageSize(64 << 20);
+    channel_ = grpc::CreateCustomChannel(absl::StrCat("127.0.0.1:", server_->port()),
+                                         grpc::InsecureChannelCredentials(), args);
+    stub_ = v1::PoseTransfer::NewStub(channel_);
+  }
+
+  v1::TransferRequest Request(const pipeline::Mesh& source, const pipeline::Mesh& target) {
+    v1::TransferRequest r;
+    *r.mutable_source() = ProtoMesh(Draco(source));
+    *r.mutable_target() = ProtoMesh(Draco(target));
+    return r;
+  }
+
+  grpc::Status Call(const v1::TransferRequest& request, v1::TransferResponse* response) {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+    return stub_->Transfer(&context, request, response);
+  }
+
+  // Starts a long motion on another thread and returns once the server has admitted it.
+  std::thread StartLongMotion(int targets, grpc::Status* status, int* frames) {
+    std::thread t([this, targets, status, frames] {
+      v1::TransferMotionRequest request;
+      *request.mutable_source() = ProtoMesh(Draco(Body(3)));
+      for (int i = 0; i < targets; ++i) *request.add_targets() = ProtoMesh(Draco(Body(3)));
+      grpc::ClientContext context;
+      auto reader = stub_->TransferMotion(&context, request);
+      v1::TransferMotionFrame frame;
+      while (reader->Read(&frame)) ++*frames;
+      *status = reader->Finish();
+    });
+    while (server_->metrics().Value("posetransfer_in_flight_requests", {}) < 1) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return t;
+  }
+
+  std::string root_;
+  std::unique_ptr<PoseTransferServer> server_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::PoseTransfer::Stub> stub_;
+};
+
+TEST_F(ServerTest, TransferKeepsSourceVertexOrderAndFaces) {
+  Start();
+  const pipeline::Mesh source = testing::Shuffled(Body(2), 7), target = Body(3);
+  v1::TransferResponse response;
+  ASSERT_TRUE(Call(Request(source, target), &response).ok());
+  const auto deformed = pipeline::DecodeDraco(response.deformed_draco());
+  ASSERT_TRUE(deformed.ok()) << deformed.status();
+  EXPECT_EQ(deformed->mesh.num_vertices(), source.num_vertices());
+  EXPECT_TRUE(deformed->mesh.F == source.F);
+  EXPECT_TRUE(deformed->mesh.V.allFinite());
+  EXPECT_EQ(response.model().name(), "humanoid");
+  EXPECT_EQ(response.model().version(), 1);
+  // Sparse top-4 weights by default: V x 4 entries whose rows sum to 1.
+  const v1::SkinningWeights& w = response.weights();
+  EXPECT_EQ(w.joint_names_size(), 24);
+  EXPECT_EQ(w.top_k(), 4);
+  ASSERT_EQ(w.weights_size(), source.num_vertices() * 4);
+  for (int64_t i = 0; i < source.num_vertices(); ++i) {
+    float sum = 0;
+    for (int k = 0; k < 4; ++k) {
+      sum += w.weights(static_cast<int>(i * 4 + k));
+      EXPECT_LT(w.joints(static_cast<int>(i * 4 + k)), 24u);
+    }
+    EXPECT_NEAR(sum, 1.0f, 1e-5f);
+  }
+  EXPECT_EQ(response.source_keypoints().positions_size(), 24 * 3);
+  EXPECT_EQ(response.target_keypoints().positions_size(), 24 * 3);
+  EXPECT_EQ(response.result_keypoints().positions_size(), 24 * 3);
+  EXPECT_EQ(response.rotations().local_size(), 24 * 9);
+  EXPECT_GT(response.timings().total_ms(), 0);
+}
+
+TEST_F(ServerTest, DenseWeightsAndRepeatedSourcesHitTheCache) {
+  Start();
+  v1::TransferRequest request = Request(Body(2), Body(2));
+  request.mutable_options()->mutable_output()->set_weights_format(v1::WEIGHTS_FORMAT_DENSE);
+  v1::TransferResponse first, second;
+  ASSERT_TRUE(Call(request, &first).ok());
+  ASSERT_TRUE(Call(request, &second).ok());
+  EXPECT_FALSE(first.timings().source_cache_hit());
+  EXPECT_TRUE(second.timings().source_cache_hit());
+  EXPECT_EQ(first.deformed_draco(), second.deformed_draco());
+  const int64_t n = Body(2).num_vertices();
+  ASSERT_EQ(first.weights().dense_size(), n * 24);
+  for (int64_t i = 0; i < n; ++i) {
+    float sum = 0;
+    for (int k = 0; k < 24; ++k) sum += first.weights().dense(static_cast<int>(i * 24 + k));
+    EXPECT_NEAR(sum, 1.0f, 1e-5f);
+  }
+}
+
+TEST_F(ServerTest, AnalyzeReturnsKeypointsAndWeights) {
+  Start();
+  v1::AnalyzeRequest request;
+  *request.mutable_mesh() = ProtoMesh(Draco(Body(2)));
+  request.mutable_mesh()->set_up_axis(v1::UP_AXIS_PLUS_Z);
+  request.mutable_output()->set_top_k(2);
+  v1::AnalyzeResponse response;
+  grpc::ClientContext context;
+  ASSERT_TRUE(stub_->Analyze(&context, request, &response).ok());
+  EXPECT_EQ(response.keypoints().positions_size(), 24 * 3);
+  EXPECT_EQ(response.weights().weights_size(), Body(2).num_vertices() * 2);
+}
+
+TEST_F(ServerTest, TransferMotionStreamsOneFramePerTargetInOrder) {
+  Start();
+  v1::TransferMotionRequest request;
+  *request.mutable_source() = ProtoMesh(Draco(Body(2)));
+  for (int i = 0; i < 3; ++i) *request.add_targets() = ProtoMesh(Draco(Body(1 + i)));
+  grpc::ClientContext context;
+  auto reader = stub_->TransferMotion(&context, request);
+  v1::TransferMotionFrame frame;
+  int count = 0;
+  while (reader->Read(&frame)) {
+    EXPECT_EQ(frame.index(), count);
+    EXPECT_EQ(frame.weights().weights_size() > 0, count == 0);
+    EXPECT_EQ(pipeline::DecodeDraco(frame.deformed_draco())->mesh.num_vertices(),
+              Body(2).num_vertices());
+    ++count;
+  }
+  EXPECT_TRUE(reader->Finish().ok());
+  EXPECT_EQ(count, 3);
+}
+
+TEST_F(ServerTest, BadInputGetsTheRightCodeAndNamesTheField) {
+  ServerOptions options;
+  options.limits.max_vertices = 700;
+  options.limits.max_targets_per_motion = 2;
+  Start(options);
+  const std::string good = Draco(Body(2));
+  struct Case {
+    std::string name, source, target;
+    grpc::StatusCode code;
+    std::string field;
+  };
+  const std::string corrupt = good.substr(0, good.size() / 2) + std::string(64, '\x5a');
+  const std::vector<Case> cases = {
+      {"corrupt", corrupt, good, grpc::INVALID_ARGUMENT, "source.draco"},
+      {"garbage", "not draco at all", good, grpc::INVALID_ARGUMENT, "source.draco"},
+      {"empty", "", good, grpc::INVALID_ARGUMENT, "source.draco"},
+      {"nan", good, DracoWithNan(), grpc::INVALID_ARGUMENT, "target.draco"},
+      {"too large", Draco(Body(4)), good, grpc::RESOURCE_EXHAUSTED, "source.draco"},
+  };
+  for (const Case& c : cases) {
+    v1::TransferRequest request;
+    *request.mutable_source() = ProtoMesh(c.source);
+    *request.mutable_target() = ProtoMesh(c.target);
+    v1::TransferResponse response;
+    const grpc::Status s = Call(request, &response);
+    EXPECT_EQ(s.error_code(), c.code) << c.name << ": " << s.error_message();
+    EXPECT_EQ(BadField(s), c.field) << c.name;
+    EXPECT_THAT(s.error_message(), HasSubstr(c.field)) << c.name;
+  }
+  v1::TransferRequest request = Request(Body(2), Body(2));
+  v1::TransferResponse response;
+  request.mutable_source()->set_up_axis(static_cast<v1::UpAxis>(42));
+  EXPECT_EQ(BadField(Call(request, &response)), "source.up_axis");
+  request = Request(Body(2), Body(2));
+  request.mutable_options()->mutable_output()->set_top_k(25);
+  grpc::Status s = Call(request, &response);
+  EXPECT_EQ(s.error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(BadField(s), "options.output.top_k");
+  request = Request(Body(2), Body(2));
+  request.mutable_options()->mutable_output()->set_position_bits(3);
+  EXPECT_EQ(BadField(Call(request, &response)), "options.output.position_bits");
+
+  request = Request(Body(2), Body(2));
+  request.mutable_model()->set_name("dragon");
+  s = Call(request, &response);
+  EXPECT_EQ(s.error_code(), grpc::NOT_FOUND);
+  EXPECT_THAT(s.error_message(), HasSubstr("humanoid"));  // says what exists
+  request.mutable_model()->set_name("humanoid");
+  request.mutable_model()->set_version(9);
+  EXPECT_EQ(Call(request, &response).error_code(), grpc::NOT_FOUND);
+
+  v1::TransferMotionRequest motion;
+  *motion.mutable_source() = ProtoMesh(good);
+  for (int i = 0; i < 3; ++i) *motion.add_targets() = ProtoMesh(good);
+  grpc::ClientContext context;
+  auto reader = stub_->TransferMotion(&context, motion);
+  v1::TransferMotionFrame frame;
+  EXPECT_FALSE(reader->Read(&frame));
+  s = reader->Finish();
+  EXPECT_EQ(s.error_code(), grpc::RESOURCE_EXHAUSTED);
+  EXPECT_EQ(BadField(s), "targets");
+
+  v1::GetModelStatusRequest status_request;
+  status_request.set_name("dragon");
+  v1::ModelStatus status;
+  grpc::ClientContext status_context;
+  EXPECT_EQ(stub_->GetModelStatus(&status_context, status_request, &status).error_code(),
+            grpc::NOT_FOUND);
+}
+
+TEST_F(ServerTest, FullQueueIsResourceExhaustedAndDeadlinesAreHonoured) {
+  ServerOptions options;
+  options.worker_threads = 1;
+  options.queue_depth = 0;
+  Start(options);
+  grpc::Status motion_status;
+  int frames = 0;
+  std::thread motion = StartLongMotion(40, &motion_status, &frames);
+  v1::TransferResponse response;
+  const grpc::Status busy = Call(Request(Body(2), Body(2)), &response);
+  EXPECT_EQ(busy.error_code(), grpc::RESOURCE_EXHAUSTED) << busy.error_message();
+  motion.join();
+  EXPECT_TRUE(motion_status.ok()) << motion_status.error_message();
+  EXPECT_EQ(frames, 40);
+
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::microseconds(1));
+  EXPECT_EQ(stub_->Transfer(&context, Request(Body(4), Body(4)), &response).error_code(),
+            grpc::DEADLINE_EXCEEDED);
+}
+
+TEST_F(ServerTest, ListsModelsAndReportsHealth) {
+  Start();
+  v1::ListModelsResponse list;
+  grpc::ClientContext context;
+  ASSERT_TRUE(stub_->ListModels(&context, {}, &list).ok());
+  ASSERT_EQ(list.models_size(), 1);
+  EXPECT_EQ(list.models(0).name(), "humanoid");
+  ASSERT_EQ(list.models(0).versions_size(), 1);
+  EXPECT_EQ(list.models(0).versions(0).state(), v1::VersionStatus::AVAILABLE);
+  EXPECT_EQ(list.models(0).versions(0).skeleton(), "humanoid-24");
+  EXPECT_EQ(list.models(0).versions(0).joint_names_size(), 24);
+
+  auto health = grpc::health::v1::Health::NewStub(channel_);
+  for (const std::string service : {"", "humanoid", "posetransfer.v1.PoseTransfer"}) {
+    grpc::health::v1::HealthCheckRequest request;
+    request.set_service(service);
+    grpc::health::v1::HealthCheckResponse response;
+    grpc::ClientContext health_context;
+    ASSERT_TRUE(health->Check(&health_context, request, &response).ok()) << service;
+    EXPECT_EQ(response.status(), grpc::health::v1::HealthCheckResponse::SERVING) << service;
+  }
+  grpc::health::v1::HealthCheckRequest unknown;
+  unknown.set_service("dragon");
+  grpc::health::v1::HealthCheckResponse response;
+  grpc::ClientContext unknown_context;
+  EXPECT_EQ(health->Check(&unknown_context, unknown, &response).error_code(), grpc::NOT_FOUND);
+}
+
+TEST_F(ServerTest, ExportsPrometheusMetrics) {
+  ServerOptions options;
+  options.metrics_address = "127.0.0.1:0";
+  Start(options);
+  v1::TransferResponse response;
+  ASSERT_TRUE(Call(Request(Body(2), Body(2)), &response).ok());
+  v1::TransferRequest bad = Request(Body(2), Body(2));
+  bad.mutable_source()->set_draco("junk");
+  (void)Call(bad, &response);
+  httplib::Client http("127.0.0.1", server_->metrics_port());
+  // The metrics of a call are recorded just after its answer is sent.
+  std::string body;
+  for (int i = 0; i < 100 && body.find("INVALID_ARGUMENT") == std::string::npos; ++i) {
+    const auto result = http.Get("/metrics");
+    ASSERT_TRUE(result);
+    EXPECT_EQ(result->status, 200);
+    body = result->body;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_THAT(body, HasSubstr("posetransfer_requests_total{rpc=\"Transfer\",code=\"OK\"} 1\n"));
+  EXPECT_THAT(body, HasSubstr("posetransfer_requests_total{rpc=\"Transfer\",code=\"INVALID_ARGUMENT\"} 1\n"));
+  EXPECT_THAT(body, HasSubstr("posetransfer_request_seconds_count{rpc=\"Transfer\"} 2\n"));
+  EXPECT_THAT(body, HasSubstr("posetransfer_loaded_versions{model=\"humanoid\"} 1\n"));
+  EXPECT_THAT(body, HasSubstr("posetransfer_model_reloads_total{model=\"humanoid\",result=\"success\"} 1\n"));
+  EXPECT_THAT(body, HasSubstr("posetransfer_in_flight_requests 0\n"));
+}
+
+// While clients send requests without pause, 5 new versions, 1 corrupt and 1
+// half-written one appear: no request fails, the newest good version serves at the end
+// and the bad ones are reported.
+TEST_F(ServerTest, HotReloadUnderLoadFailsNoRequest) {
+  Start();
+  std::atomic<bool> stop{false};
+  std::atomic<int> ok{0}, failed{0};
+  std::vector<std::thread> clients;
+  const v1::TransferRequest request = Request(Body(2), Body(2));
+  for (int c = 0; c < 2; ++c) {
+    clients.emplace_back([&] {
+      while (!stop) {
+        v1::TransferResponse response;
+        const grpc::Status s = Call(request, &response);
+        (s.ok() ? ok : failed)++;
+        if (!s.ok()) ADD_FAILURE() << s.error_message();
+      }
+    });
+  }
+  for (int v = 2; v <= 6; ++v) {
+    ASSERT_EQ(*testing::PublishTinyModel(root_, "humanoid", v), v);
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  }
+  // Version 7: complete but its weights do not match the manifest's checksum.
+  fs::copy(fs::path(root_) / "humanoid/6", fs::path(root_) / "humanoid/.tmp-7",
+           fs::copy_options::recursive);
+  {
+    std::fstream f(fs::path(root_) / "humanoid/.tmp-7/model.pt",
+                   std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(200);
+    f.write("corrupt!", 8);
+  }
+  fs::rename(fs::path(root_) / "humanoid/.tmp-7", fs::path(root_) / "humanoid/7");
+  // Version 8: written in place by hand and never finished (no manifest).
+  fs::create_directories(fs::path(root_) / "humanoid/8");
+  fs::copy_file(fs::path(root_) / "humanoid/6/model.pt", fs::path(root_) / "humanoid/8/model.pt");
+  ASSERT_TRUE(server_->models().WaitForIdle(absl::Seconds(60)));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  stop = true;
+  for (std::thread& t : clients) t.join();
+  EXPECT_EQ(failed.load(), 0);
+  EXPECT_GT(ok.load(), 10);
+  v1::TransferResponse response;
+  ASSERT_TRUE(Call(request, &response).ok());
+  EXPECT_EQ(response.model().version(), 6);
+  const auto state = server_->models().StateOf("humanoid");
+  ASSERT_TRUE(state.ok());
+  std::map<int64_t, VersionState> by_version;
+  for (const VersionState& v : state->versions) by_version[v.version] = v;
+  EXPECT_EQ(by_version[6].state, VersionState::State::kAvailable);
+  EXPECT_EQ(by_version[7].state, VersionState::State::kFailed);
+  EXPECT_THAT(by_version[7].reason, HasSubstr("checksum"));
+  EXPECT_EQ(by_version[8].state, VersionState::State::kFailed);
+  EXPECT_THAT(by_version[8].reason, HasSubstr("manifest"));
+  EXPECT_EQ(by_version[1].state, VersionState::State::kUnloaded);
+  EXPECT_EQ(server_->metrics().Value("posetransfer_loaded_versions", {{"model", "humanoid"}}), 1);
+  EXPECT_EQ(server_->metrics().Value("posetransfer_model_reloads_total",
+                                     {{"model", "humanoid"}, {"result", "failure"}}),
+            2);
+}
+
+TEST_F(ServerTest, ShutdownDrainsInFlightCallsAndRefusesNewOnes) {
+  ServerOptions options;
+  options.worker_threads = 1;
+  Start(options);
+  grpc::Status motion_status;
+  int frames = 0;
+  std::thread motion = StartLongMotion(30, &motion_status, &frames);
+  std::atomic<bool> drained{false};
+  std::thread stopper([&] { drained = server_->Shutdown(absl::Seconds(60)); });
+  // New calls are refused while the motion finishes.
+  while (server_->metrics().Value("posetransfer_requests_total",
+                                  {{"rpc", "Transfer"}, {"code", "UNAVAILABLE"}}) < 1) {
+    v1::TransferResponse response;
+    const grpc::Status s = Call(Request(Body(1), Body(1)), &response);
+    if (!s.ok()) {
+      EXPECT_EQ(s.error_code(), grpc::UNAVAILABLE);
+      break;
+    }
+  }
+  motion.join();
+  stopper.join();
+  EXPECT_TRUE(motion_status.ok()) << motion_status.error_message();
+  EXPECT_EQ(frames, 30);
+  EXPECT_TRUE(drained.load());
+}
+
+}  // namespace
+}  // namespace posetransfer::server
