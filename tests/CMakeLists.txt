@@ -66,6 +66,13 @@ if(POSETRANSFER_WITH_TORCH)
       server/server_parts_test.cc
       server/version_policy_test.cc
     LIBS posetransfer_server posetransfer_codec posetransfer_testing_models PkgConfig::HTTPLIB)
+  # An independent client (Node.js grpc-js + Google's draco3d) against the server
+  # binary serving the shipped models.
+  add_test(NAME node_interop
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/node/run_interop_test.sh
+            $<TARGET_FILE:posetransfer-server> ${PROJECT_SOURCE_DIR}/models
+            ${CMAKE_BINARY_DIR}/node)
+  set_tests_properties(node_interop PROPERTIES LABELS "torch;interop" TIMEOUT 600)
   posetransfer_add_test(model_test LABEL torch
     SOURCES pipeline/model/model_test.cc
     LIBS posetransfer_train posetransfer_model posetransfer_inference posetransfer_synth)
