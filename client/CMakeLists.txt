@@ -1,0 +1,4 @@
+# The command-line client: gRPC + the codec, no LibTorch.
+add_executable(posetransfer cli_main.cc)
+target_link_libraries(posetransfer PRIVATE posetransfer_proto posetransfer_codec posetransfer_common
+  gRPC::grpc++ absl::flags absl::flags_parse absl::strings)
