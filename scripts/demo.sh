@@ -1,16 +1,10 @@
 #!/usr/bin/env bash
-# The main job: installs dependencies, builds, and runs the most complete path that exists
-# today, writing everything to out/demo/.
-#
-# What it does now (the transfer server, its CLI and the learned model are not built yet):
-#  1. builds every binary into build/bin/;
-#  2. generates the procedural benchmark (posetransfer-synth, about 30 s, ~400 MB) and its
-#     contact sheet;
-#  3. transfers the benchmark's test pairs with the oracle (true keypoints, twist and
-#     weights through the project's IK/FK/LBS) and writes preview PNGs
-#     (source | target | result | truth);
-#  4. round-trips a real character through the upload codec and scores the no-transfer
-#     baseline on the real development characters.
+# The main job: installs dependencies, builds, starts posetransfer-server on the shipped
+# models, transfers the sample pose through the CLI and writes the result to out/demo/:
+#   result.obj   samples/humanoid_src.obj in the pose of samples/humanoid_tgt.obj
+#   weights.csv  the source's predicted skinning weights (V x 24, joint names in row 1)
+#   server.log   one line per request
+# then scores the result against the sample's ground truth (samples/humanoid_gt.obj).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -22,29 +16,36 @@ scripts/build.sh
 out="$root/out/demo"
 mkdir -p "$out"
 bin=build/bin
+port=${POSETRANSFER_DEMO_PORT:-50051}
+address=127.0.0.1:$port
 
-echo "== generating the procedural data set (out/demo/data)"
-if [[ ! -f "$out/data/dataset.json" ]]; then
-  "$bin/posetransfer-synth" --out "$out/data" | tail -n 5
-else
-  echo "(already there; delete out/demo/data to regenerate)"
-fi
+echo "== starting posetransfer-server on $address (models/)"
+"$bin/posetransfer-server" --address "$address" --model_root models --default_model humanoid \
+  2> "$out/server.log" &
+server=$!
+trap 'kill $server 2>/dev/null || true' EXIT
+for _ in $(seq 1 600); do
+  "$bin/posetransfer" health --server "$address" --deadline 1 > /dev/null 2>&1 && break
+  kill -0 $server 2>/dev/null || { cat "$out/server.log" >&2; exit 1; }
+  sleep 0.2
+done
+"$bin/posetransfer" models --server "$address"
 
-echo "== oracle transfer on the test pairs, previews in out/demo/preview"
-"$bin/posetransfer-eval" --data "$out/data" --method oracle --preview "$out/preview" \
-  --json "$out/oracle.json"
+echo "== transferring samples/humanoid_src.obj into the pose of samples/humanoid_tgt.obj"
+"$bin/posetransfer" transfer samples/humanoid_src.obj samples/humanoid_tgt.obj \
+  -o "$out/result.obj" --weights "$out/weights.csv" --server "$address"
 
-data="$root/../shared/data/real-dev"
-if [[ -d "$data" ]]; then
-  echo "== codec round trip of a real character (mrfixit, 1504 vertices)"
-  "$bin/posetransfer-meshtool" convert "$data/00_src.obj" "$out/00_src.drc" \
-    --method edgebreaker --position_bits 14
-  "$bin/posetransfer-meshtool" convert "$out/00_src.drc" "$out/00_src_roundtrip.obj"
-  echo "== no-transfer baseline on the real development set (x1e-4)"
-  "$bin/posetransfer-eval" --triplets "$data" | tail -n 1
-fi
+echo "== scoring against the sample's ground truth (x1e-4)"
+sample="$out/sample"
+mkdir -p "$sample"
+cp samples/humanoid_src.obj "$sample/00_src.obj"
+cp samples/humanoid_tgt.obj "$sample/00_tgt.obj"
+cp samples/humanoid_gt.obj "$sample/00_gt.obj"
+cp "$out/result.obj" "$sample/00_out.obj"
+"$bin/posetransfer-eval" --triplets "$sample" | tail -n 1
 
+kill -TERM $server
+wait $server
+trap - EXIT
 echo
-echo "demo: wrote $out (data set, contact sheet data/contact_sheet.png, oracle.json, previews)"
-echo "demo: pose transfer through the server and CLI is not built yet; this run exercised the"
-echo "demo: generator, the kinematics (oracle), the codec and the benchmark metrics."
+echo "demo: wrote $out/result.obj, $out/weights.csv and $out/server.log"
