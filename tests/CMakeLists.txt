@@ -76,6 +76,9 @@ if(POSETRANSFER_WITH_TORCH)
   posetransfer_add_test(model_test LABEL torch
     SOURCES pipeline/model/model_test.cc
     LIBS posetransfer_train posetransfer_model posetransfer_inference posetransfer_synth)
+  target_compile_definitions(model_test PRIVATE
+    POSETRANSFER_TRAIN_BINARY="$<TARGET_FILE:posetransfer-train>")
+  add_dependencies(model_test posetransfer-train)
 endif()
 
 if(POSETRANSFER_FUZZ)

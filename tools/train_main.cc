@@ -4,6 +4,8 @@
 //   posetransfer-train --data out/demo/data --species humanoid --preset default
 //                      [--model_root models] [--name humanoid] [--steps N] [--seed N]
 // Killed runs resume from WORK_DIR/checkpoint.pt when started again with the same flags.
+// Data-parallel: start one process per rank with --world_size W --rank R (or torchrun's
+// WORLD_SIZE / RANK / MASTER_ADDR / MASTER_PORT), all with the same flags and work dir.
 #include <cstdio>
 #include <string>
 
@@ -21,6 +23,12 @@ ABSL_FLAG(std::string, work_dir, "", "Checkpoints and logs (default: work/NAME).
 ABSL_FLAG(int64_t, steps, 0, "Override the preset's number of steps.");
 ABSL_FLAG(uint64_t, seed, 1, "Seed of initialisation and sampling.");
 ABSL_FLAG(int, threads, 0, "LibTorch threads; 0 = all cores.");
+ABSL_FLAG(int64_t, facing_steps, -1, "Override the preset's facing warm-up steps.");
+ABSL_FLAG(int, batch, 0, "Override the preset's global batch (quadruples per step).");
+ABSL_FLAG(int, world_size, 1, "Data-parallel ranks (or WORLD_SIZE).");
+ABSL_FLAG(int, rank, 0, "This process's rank (or RANK).");
+ABSL_FLAG(std::string, master_addr, "127.0.0.1", "Rank 0's address (or MASTER_ADDR).");
+ABSL_FLAG(int, master_port, 29500, "Rank 0's rendezvous port (or MASTER_PORT).");
 
 int main(int argc, char** argv) {
   absl::SetProgramUsageMessage("Trains and publishes a pose-transfer model.");
@@ -37,11 +45,16 @@ int main(int argc, char** argv) {
   config->work_dir = absl::GetFlag(FLAGS_work_dir);
   config->seed = absl::GetFlag(FLAGS_seed);
   config->threads = absl::GetFlag(FLAGS_threads);
-  if (absl::GetFlag(FLAGS_steps) > 0) {
-    const double scale = static_cast<double>(absl::GetFlag(FLAGS_steps)) / config->steps;
-    config->steps = absl::GetFlag(FLAGS_steps);
-    for (int64_t& m : config->milestones) m = static_cast<int64_t>(m * scale);
-  }
+  posetransfer::pipeline::SetStepBudget(
+      *config,
+      absl::GetFlag(FLAGS_facing_steps) >= 0 ? absl::GetFlag(FLAGS_facing_steps) : config->facing_steps,
+      absl::GetFlag(FLAGS_steps) > 0 ? absl::GetFlag(FLAGS_steps) : config->steps);
+  if (absl::GetFlag(FLAGS_batch) > 0) config->batch = absl::GetFlag(FLAGS_batch);
+  config->distributed.world_size = absl::GetFlag(FLAGS_world_size);
+  config->distributed.rank = absl::GetFlag(FLAGS_rank);
+  config->distributed.master_addr = absl::GetFlag(FLAGS_master_addr);
+  config->distributed.master_port = absl::GetFlag(FLAGS_master_port);
+  config->distributed.OverrideFromEnvironment();
   if (const absl::Status s = config->Validate(); !s.ok()) {
     std::fprintf(stderr, "posetransfer-train: %s\n", s.ToString().c_str());
     return 2;

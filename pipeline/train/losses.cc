@@ -44,7 +44,7 @@ at::Tensor GmmPseudoLabels(const KinematicTree& tree, const at::Tensor& points,
 }
 
 at::Tensor CenteredSquaredError(const at::Tensor& a, const at::Tensor& b) {
-  return ((a - a.mean(1, true)) - (b - b.mean(1, true))).square().mean();
+  return ((a - a.mean(1, true)) - (b - b.mean(1, true))).square().mean({1, 2});
 }
 
 StepLosses ComputeFacingLosses(PoseTransferNet& net, const TrainingBatch& batch) {
@@ -69,7 +69,7 @@ StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
   l.facing = at::zeros({}, batch.points[A].options());
   for (int r = 0; r < 4; ++r) {
     const at::Tensor label = FacingFromJoints(tree, batch.keypoints[r]);
-    const at::Tensor jitter = at::randn({label.size(0)}, label.options()) * weights.facing_jitter;
+    const at::Tensor jitter = batch.facing_noise[r] * weights.facing_jitter;
     const at::Tensor jittered = at::stack(
         {label.select(-1, 0) * jitter.cos() - label.select(-1, 1) * jitter.sin(),
          label.select(-1, 1) * jitter.cos() + label.select(-1, 0) * jitter.sin()},
@@ -100,10 +100,14 @@ StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
   // Self: identity 1 into its own other pose must give that pose.
   const TransferResult self = TransferPose(net, analysis[A], analysis[B], weights_a);
 
-  const at::Tensor scale_c = batch.scale[C].square().mean();
-  const at::Tensor scale_b = batch.scale[B].square().mean();
-  l.cycle = CenteredSquaredError(ToWorld(batch, D, cycle.refined), batch.world[C]) / scale_c;
-  l.self = CenteredSquaredError(ToWorld(batch, A, self.refined), batch.world[B]) / scale_b;
+  // Per mesh, relative to its own squared extent, then averaged: a sum over the batch, so
+  // data-parallel ranks average to the same value.
+  l.cycle = (CenteredSquaredError(ToWorld(batch, D, cycle.refined), batch.world[C]) /
+             batch.scale[C].square().view({-1}))
+                .mean();
+  l.self = (CenteredSquaredError(ToWorld(batch, A, self.refined), batch.world[B]) /
+            batch.scale[B].square().view({-1}))
+               .mean();
 
   const at::Tensor knn_a = NearestNeighbours(batch.points[A], 8);
   const at::Tensor knn_d = NearestNeighbours(batch.points[D], 8);

@@ -35,8 +35,8 @@ struct StepLosses {
 at::Tensor GmmPseudoLabels(const KinematicTree& tree, const at::Tensor& points,
                            const at::Tensor& joints, double temperature);
 
-/// Mean squared difference of two point sets (B, N, 3) in corresponding order after each
-/// is centred on its centroid (a smooth PMD).
+/// Mean squared difference (B,) of two point sets (B, N, 3) in corresponding order after
+/// each is centred on its centroid (a smooth PMD per mesh).
 at::Tensor CenteredSquaredError(const at::Tensor& a, const at::Tensor& b);
 
 /// Runs the three transfers (main F(A, C), cycle F(D, F(A, C)) ~ C, self F(A, B) ~ B)

@@ -68,6 +68,10 @@ absl::Status TrainConfig::Validate() const {
     return absl::InvalidArgumentError(
         "steps, batch, points (>= 16), learning_rate and the intervals must be positive");
   }
+  PT_RETURN_IF_ERROR(distributed.Validate());
+  if (batch % distributed.world_size != 0) {
+    return absl::InvalidArgumentError("batch must be a multiple of world_size");
+  }
   return absl::OkStatus();
 }
 
@@ -127,10 +131,17 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
   } else {
     return absl::NotFoundError(absl::StrCat("unknown preset '", preset, "' (quick, default)"));
   }
-  for (double f : {0.5, 0.7, 0.85, 0.95}) {
-    c.milestones.push_back(c.facing_steps + static_cast<int64_t>(f * c.steps));
-  }
+  SetStepBudget(c, c.facing_steps, c.steps);
   return c;
+}
+
+void SetStepBudget(TrainConfig& config, int64_t facing_steps, int64_t steps) {
+  config.facing_steps = facing_steps;
+  config.steps = steps;
+  config.milestones.clear();
+  for (double f : {0.5, 0.7, 0.85, 0.95}) {
+    config.milestones.push_back(facing_steps + static_cast<int64_t>(f * steps));
+  }
 }
 
 absl::StatusOr<double> ValidationPmd(PoseTransferNet& net, const std::string& root,
@@ -171,6 +182,16 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   PT_ASSIGN_OR_RETURN(const KinematicTree* tree, StandardTree(set.tree));
   say(absl::StrFormat("training %s on %d %s identities (%s)", config.name,
                       set.identities.size(), config.species, set.tree));
+
+  const DistributedOptions& dist = config.distributed;
+  const bool lead = dist.rank == 0;
+  std::unique_ptr<GradientAllReduce> group;
+  if (dist.world_size > 1) {
+    PT_ASSIGN_OR_RETURN(group, GradientAllReduce::Create(dist));
+    say(absl::StrFormat("rank %d of %d joined %s:%d", dist.rank, dist.world_size,
+                        dist.master_addr, dist.master_port));
+  }
+  const int local_batch = config.batch / dist.world_size;
 
   PoseTransferNet net(*tree, config.net);
   auto make_optimizer = [&] {
@@ -214,6 +235,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
     }
   }
   auto save_checkpoint = [&]() -> absl::Status {
+    if (!lead) return absl::OkStatus();
     try {
       torch::serialize::OutputArchive archive;
       net->save(archive);
@@ -232,8 +254,9 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   };
 
   const std::string csv_path = config.work_dir + "/log.csv";
-  std::ofstream csv(csv_path, step == 0 ? std::ios::trunc : std::ios::app);
-  if (step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,lr,steps_per_s,val_pmd\n";
+  std::ofstream csv;
+  if (lead) csv.open(csv_path, step == 0 ? std::ios::trunc : std::ios::app);
+  if (lead && step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,lr,steps_per_s,val_pmd\n";
   std::vector<std::vector<double>> curves(5);
   std::vector<double> curve_steps;
   const std::string list = config.species;
@@ -249,20 +272,24 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
     for (auto& group : optimizer->param_groups()) {
       static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
     }
-    const TrainingBatch batch = SampleBatch(set, config.batch, config.points, config.augment, rng);
+    // Every rank draws the same global batch and takes its own rows of it.
+    const TrainingBatch batch =
+        SliceBatch(SampleBatch(set, config.batch, config.points, config.augment, rng),
+                   static_cast<int64_t>(dist.rank) * local_batch, local_batch);
     const StepLosses l = step < config.facing_steps ? ComputeFacingLosses(net, batch)
                                                     : ComputeLosses(net, batch, config.loss);
     optimizer->zero_grad();
     l.total.backward();
+    if (group) PT_RETURN_IF_ERROR(group->AverageGradients(net->parameters()));
     torch::nn::utils::clip_grad_norm_(net->parameters(), 1.0);
     optimizer->step();
     ++step;
-    if (step > config.facing_steps &&
+    if (lead && step > config.facing_steps &&
         ((step - config.facing_steps) % config.validate_every == 0 || step == total_steps)) {
       absl::StatusOr<double> val = ValidationPmd(net, config.data, list, config.validation_pairs);
       last_val = val.ok() ? *val : -1;
     }
-    if (step % config.log_every == 0 || step == total_steps) {
+    if (lead && (step % config.log_every == 0 || step == total_steps)) {
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const double rate = (step - first_step) / std::max(seconds, 1e-9);
@@ -284,6 +311,8 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
     if (step % config.checkpoint_every == 0) PT_RETURN_IF_ERROR(save_checkpoint());
   }
   PT_RETURN_IF_ERROR(save_checkpoint());
+  if (group) PT_RETURN_IF_ERROR(group->Barrier());
+  if (!lead) return PublishedModel{};
   if (!curve_steps.empty()) {
     (void)WriteLossCurvePng(config.work_dir + "/loss_curve.png", curve_steps, curves,
                             {"total", "keypoint", "skin", "cycle", "self"});

@@ -12,6 +12,7 @@
 #include "absl/status/statusor.h"
 #include "pipeline/model/model_repository.h"
 #include "pipeline/model/pose_transfer_net.h"
+#include "pipeline/train/gradient_all_reduce.h"
 #include "pipeline/train/losses.h"
 #include "pipeline/train/training_set.h"
 
@@ -28,6 +29,7 @@ struct TrainConfig {
   /// batch) before the `steps` of the whole model; milestones count from its end.
   int64_t facing_steps = 0;
   int64_t steps = 1000;
+  /// Quadruples per step over all ranks (each rank takes batch / world_size of them).
   int batch = 4;
   int points = 1024;
   double learning_rate = 1e-3;
@@ -42,6 +44,10 @@ struct TrainConfig {
   PoseTransferNetOptions net;
   LossWeights loss;
   AugmentOptions augment;
+  /// Data-parallel ranks (not part of the model's configuration: W ranks train the same
+  /// model as one process). IMPORTANT: ranks share work_dir; only rank 0 writes to it,
+  /// logs, validates and publishes.
+  DistributedOptions distributed;
 
   /// InvalidArgument naming the first bad field.
   absl::Status Validate() const;
@@ -53,8 +59,13 @@ struct TrainConfig {
 /// 90 minutes here); NotFound for other names.
 absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset);
 
+/// Sets the step budget and recomputes the milestones (x0.3 at 50, 70, 85 and 95% of
+/// the main phase, counted after the facing warm-up).
+void SetStepBudget(TrainConfig& config, int64_t facing_steps, int64_t steps);
+
 /// Trains (resuming from work_dir/checkpoint.pt when it exists and matches the
-/// configuration in everything but `steps` and `milestones`), then publishes a version. `progress` gets one line per log step.
+/// configuration in everything but `steps` and `milestones`), then publishes a version
+/// (rank 0; other ranks return version 0 and an empty directory). `progress` gets one line per log step.
 absl::StatusOr<PublishedModel> Train(const TrainConfig& config,
                                      const std::function<void(const std::string&)>& progress);
 

@@ -70,6 +70,7 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
   std::normal_distribution<float> gauss(0.0f, 1.0f);
   const int k = static_cast<int>(set.identities[0].keypoints[0].rows());
   std::vector<at::Tensor> pts[4], kps[4], world[4], center[4], scale[4];
+  std::vector<float> facing_noise[4];
   for (int b = 0; b < batch; ++b) {
     const size_t n_id = set.identities.size();
     const size_t i1 = static_cast<size_t>(u(rng) * n_id) % n_id;
@@ -115,6 +116,7 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
         kps[role].push_back(ToTensor(ToCanonical(K, frame)));
         center[role].push_back(ToTensor(frame.center.transpose().cast<float>()).view({1, 3}));
         scale[role].push_back(at::full({1, 1}, s));
+        facing_noise[role].push_back(gauss(rng));
       }
     }
   }
@@ -125,6 +127,22 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
     out.world[r] = at::stack(world[r]);
     out.center[r] = at::stack(center[r]);
     out.scale[r] = at::stack(scale[r]);
+    out.facing_noise[r] = at::tensor(facing_noise[r]);
+  }
+  return out;
+}
+
+TrainingBatch SliceBatch(const TrainingBatch& batch, int64_t begin, int64_t count) {
+  TrainingBatch out;
+  for (int r = 0; r < 4; ++r) {
+    for (auto [from, to] : {std::pair{&batch.points[r], &out.points[r]},
+                            {&batch.keypoints[r], &out.keypoints[r]},
+                            {&batch.world[r], &out.world[r]},
+                            {&batch.center[r], &out.center[r]},
+                            {&batch.scale[r], &out.scale[r]},
+                            {&batch.facing_noise[r], &out.facing_noise[r]}}) {
+      *to = from->narrow(0, begin, count);
+    }
   }
   return out;
 }

@@ -47,10 +47,14 @@ struct TrainingBatch {
   at::Tensor world[4];      // (B, P, 3) metres, without noise (loss targets)
   at::Tensor center[4];     // (B, 1, 3) canonical frame: world = canonical * scale + center
   at::Tensor scale[4];      // (B, 1, 1)
+  at::Tensor facing_noise[4];  // (B,) standard normal draws for the facing jitter
 };
 
 TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
                           const AugmentOptions& augment, std::mt19937_64& rng);
+
+/// Rows [begin, begin + count) of every tensor of `batch` (one rank's share).
+TrainingBatch SliceBatch(const TrainingBatch& batch, int64_t begin, int64_t count);
 
 }  // namespace posetransfer::pipeline
 

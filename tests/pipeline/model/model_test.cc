@@ -97,8 +97,8 @@ TEST(Losses, GradientsReachEveryNetwork) {
 TEST(Losses, CenteredErrorIgnoresTranslationOnly) {
   // The self and cycle terms compare shapes up to translation (the root may move).
   const at::Tensor a = at::randn({2, 50, 3});
-  EXPECT_NEAR(CenteredSquaredError(a + 3.0, a).item<float>(), 0.0f, 1e-10f);
-  EXPECT_GT(CenteredSquaredError(a * 1.1, a).item<float>(), 1e-4f);
+  EXPECT_NEAR(CenteredSquaredError(a + 3.0, a).max().item<float>(), 0.0f, 1e-10f);
+  EXPECT_GT(CenteredSquaredError(a * 1.1, a).min().item<float>(), 1e-4f);
 }
 
 TEST(ModelRepository, PublishLoadAndRefuseDamage) {
@@ -196,6 +196,55 @@ TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
   const synth::Character a = synth::BuildCharacter(Humanoid24Tree(), "a", 5);
   PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r, runner->Transfer(a.train.mesh, a.test.mesh, {}));
   EXPECT_TRUE(r.V.allFinite());
+  std::filesystem::remove_all(root);
+}
+
+// Two Gloo ranks on loopback, each with half of the global batch, end with the same
+// parameters as one process with the whole batch (both phases: facing warm-up and the
+// full model).
+TEST(Trainer, TwoGlooRanksMatchOneProcessWithTheCombinedBatch) {
+  const std::string root = TempDir("ddp");
+  synth::DatasetOptions data;
+  data.train_humanoids = 2;
+  data.train_quadrupeds = 1;
+  data.test_humanoids = data.test_quadrupeds = 2;
+  data.train_poses = 3;
+  data.humanoid_pairs = data.quadruped_pairs = data.cross_resolution_pairs = 2;
+  ASSERT_TRUE(synth::GenerateDataset(data, root + "/data", nullptr).ok());
+  const std::string common = std::string(POSETRANSFER_TRAIN_BINARY) + " --data " + root +
+                             "/data --preset quick --facing_steps 2 --steps 3 --batch 2" +
+                             " --threads 1 --seed 3 --model_root " + root + "/models";
+  const std::string quiet = " > /dev/null 2>&1";
+  ASSERT_EQ(std::system((common + " --name single --work_dir " + root + "/single" + quiet).c_str()), 0);
+  const std::string port = std::to_string(20000 + ::getpid() % 20000);
+  const std::string ddp = common + " --name ddp --work_dir " + root + "/ddp --world_size 2" +
+                          " --master_port " + port + " --rank ";
+  ASSERT_EQ(std::system(("(" + ddp + "1" + quiet + " & " + ddp + "0" + quiet +
+                         " && wait $! ) && wait").c_str()),
+            0);
+  PT_ASSERT_OK_AND_ASSIGN(const LoadedModel single, LoadModelVersion(root + "/models/single/1"));
+  PT_ASSERT_OK_AND_ASSIGN(const LoadedModel ranks, LoadModelVersion(root + "/models/ddp/1"));
+  at::manual_seed(3);
+  PoseTransferNet init(**StandardTree(single.tree), PoseTransferNetOptions{32, 128, 64});
+  const auto a = single.net->named_parameters(), b = ranks.net->named_parameters(),
+             c = init->named_parameters();
+  ASSERT_EQ(a.size(), b.size());
+  double diff = 0, moved = 0, diff_sum = 0;
+  int64_t count = 0;
+  for (const auto& p : a) {
+    const at::Tensor d = (p.value() - b[p.key()]).abs();
+    diff = std::max(diff, d.max().item<double>());
+    diff_sum += d.sum().item<double>();
+    count += d.numel();
+    moved = std::max(moved, (p.value() - c[p.key()]).abs().max().item<double>());
+  }
+  EXPECT_GT(moved, 1e-3);  // training did change the weights
+  // Float summation order differs; AdamW turns a rounding difference of a near-zero
+  // gradient into up to a learning rate of movement, so single weights may differ by a
+  // fraction of what training moved them, the bulk by rounding only. A rank that skipped
+  // the all-reduce moves almost every weight differently.
+  EXPECT_LT(diff, 0.25 * moved);
+  EXPECT_LT(diff_sum / count, 1e-6);
   std::filesystem::remove_all(root);
 }
 
