@@ -1,0 +1,75 @@
+// Per-request cost of the shipped humanoid model on this machine: one transfer of two
+// ~7k-vertex meshes through PoseTransferRunner, and the parts a cached source skips.
+//   build/bin/transfer_benchmark [--benchmark_filter=...]
+// Reads models/humanoid/1 and samples/ relative to the project root (compiled in).
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <memory>
+
+#include "pipeline/codec/mesh_file.h"
+#include "pipeline/inference/pose_transfer_runner.h"
+
+namespace posetransfer::pipeline {
+namespace {
+
+struct Fixture {
+  std::unique_ptr<PoseTransferRunner> runner;
+  Mesh source, target;
+};
+
+const Fixture* Load() {
+  static const Fixture* fixture = [] {
+    auto f = new Fixture;
+    const std::string root = POSETRANSFER_SOURCE_DIR;
+    auto runner = PoseTransferRunner::Load(root + "/models/humanoid/1", {.threads = 2});
+    // The 6,710-vertex sample as both source and target.
+    auto s = ReadMeshFile(root + "/samples/humanoid_tgt.obj");
+    auto t = ReadMeshFile(root + "/samples/humanoid_tgt.obj");
+    if (!runner.ok() || !s.ok() || !t.ok()) {
+      std::fprintf(stderr, "transfer_benchmark: cannot load the model or the samples\n");
+      std::exit(1);
+    }
+    f->runner = *std::move(runner);
+    f->source = s->mesh;
+    f->target = t->mesh;
+    (void)f->runner->Transfer(f->source, f->target, {});  // LibTorch's first-call set-up
+    return f;
+  }();
+  return fixture;
+}
+
+void BM_TransferTwoMeshes(benchmark::State& state) {
+  const Fixture* f = Load();
+  for (auto _ : state) {
+    auto r = f->runner->Transfer(f->source, f->target, {});
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["vertices"] = static_cast<double>(f->source.num_vertices() + f->target.num_vertices());
+}
+BENCHMARK(BM_TransferTwoMeshes)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_AnalyzeOneMesh(benchmark::State& state) {
+  const Fixture* f = Load();
+  for (auto _ : state) {
+    auto a = f->runner->Analyze(f->target, UpAxis::kPlusY);
+    benchmark::DoNotOptimize(a);
+  }
+}
+BENCHMARK(BM_AnalyzeOneMesh)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_TransferCachedSource(benchmark::State& state) {
+  const Fixture* f = Load();
+  auto s = f->runner->Analyze(f->source, UpAxis::kPlusY);
+  auto t = f->runner->Analyze(f->target, UpAxis::kPlusY);
+  for (auto _ : state) {
+    auto r = f->runner->Transfer(*s->analysis, *t->analysis, {});
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_TransferCachedSource)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace posetransfer::pipeline
+
+BENCHMARK_MAIN();
