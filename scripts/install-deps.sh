@@ -18,9 +18,12 @@ packages=(
   libmeshoptimizer-dev nlohmann-json3-dev libpng-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
-  # the independent Node.js gRPC client test (its npm packages install on first run)
-  nodejs npm
 )
+# The independent Node.js gRPC client test (its npm packages install on first run) needs
+# node and npm: Debian's nodejs + npm, unless a node with its own npm is already there.
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  packages+=(nodejs npm)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

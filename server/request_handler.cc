@@ -144,6 +144,23 @@ absl::StatusOr<ServableHandle> GetModel(const ModelManager& models, const v1::Mo
   return h;
 }
 
+// The model version serving a request and the output format it asked for.
+struct Serving {
+  ServableHandle model;
+  OutputFormat format;
+};
+
+absl::StatusOr<Serving> ResolveServing(const ModelManager& models, const v1::ModelSpec& spec,
+                                       const v1::OutputOptions& output,
+                                       const std::string& output_field) {
+  Serving s;
+  PT_ASSIGN_OR_RETURN(s.model, GetModel(models, spec));
+  PT_ASSIGN_OR_RETURN(s.format,
+                      CheckOutput(output, static_cast<int>(s.model.runner->joint_names().size()),
+                                  output_field));
+  return s;
+}
+
 // The deformed source as sequential Draco (keeps the vertex order) with the source's faces.
 absl::StatusOr<std::string> EncodeResult(const pipeline::Mesh& source, const pipeline::Vertices& V,
                                          const OutputFormat& format) {
@@ -187,11 +204,12 @@ absl::Status RequestHandler::Transfer(const v1::TransferRequest& request,
                                       const CallControl& call) const {
   const absl::Time start = absl::Now();
   v1::Timings& timings = *response.mutable_timings();
-  PT_ASSIGN_OR_RETURN(const ServableHandle model, GetModel(models_, request.model()));
+  PT_ASSIGN_OR_RETURN(const Serving serving, ResolveServing(models_, request.model(),
+                                                             request.options().output(),
+                                                             "options.output"));
+  const ServableHandle& model = serving.model;
+  const OutputFormat& format = serving.format;
   const std::vector<std::string>& names = model.runner->joint_names();
-  PT_ASSIGN_OR_RETURN(const OutputFormat format,
-                      CheckOutput(request.options().output(), static_cast<int>(names.size()),
-                                  "options.output"));
   PT_ASSIGN_OR_RETURN(const DecodedMesh source, DecodeMesh(request.source(), "source", limits_));
   PT_ASSIGN_OR_RETURN(const DecodedMesh target, DecodeMesh(request.target(), "target", limits_));
   timings.set_decode_ms(MillisSince(start));
@@ -233,11 +251,12 @@ absl::Status RequestHandler::TransferMotion(
                          limits_.max_targets_per_motion, " per call: split the motion")),
                      "targets");
   }
-  PT_ASSIGN_OR_RETURN(const ServableHandle model, GetModel(models_, request.model()));
+  PT_ASSIGN_OR_RETURN(const Serving serving, ResolveServing(models_, request.model(),
+                                                             request.options().output(),
+                                                             "options.output"));
+  const ServableHandle& model = serving.model;
+  const OutputFormat& format = serving.format;
   const std::vector<std::string>& names = model.runner->joint_names();
-  PT_ASSIGN_OR_RETURN(const OutputFormat format,
-                      CheckOutput(request.options().output(), static_cast<int>(names.size()),
-                                  "options.output"));
   absl::Time start = absl::Now();
   PT_ASSIGN_OR_RETURN(const DecodedMesh source, DecodeMesh(request.source(), "source", limits_));
   v1::Timings source_timings;
@@ -284,10 +303,11 @@ absl::Status RequestHandler::Analyze(const v1::AnalyzeRequest& request,
                                      const CallControl& call) const {
   const absl::Time start = absl::Now();
   v1::Timings& timings = *response.mutable_timings();
-  PT_ASSIGN_OR_RETURN(const ServableHandle model, GetModel(models_, request.model()));
+  PT_ASSIGN_OR_RETURN(const Serving serving,
+                      ResolveServing(models_, request.model(), request.output(), "output"));
+  const ServableHandle& model = serving.model;
+  const OutputFormat& format = serving.format;
   const std::vector<std::string>& names = model.runner->joint_names();
-  PT_ASSIGN_OR_RETURN(const OutputFormat format,
-                      CheckOutput(request.output(), static_cast<int>(names.size()), "output"));
   PT_ASSIGN_OR_RETURN(const DecodedMesh mesh, DecodeMesh(request.mesh(), "mesh", limits_));
   timings.set_decode_ms(MillisSince(start));
   PT_RETURN_IF_ERROR(call.check());

@@ -129,7 +129,10 @@ test('Transfer through grpc-js with draco3d meshes keeps the decoded vertex orde
   const targetBytes = encode(encoderModule, tallSphere(16, 20, 2.5));
   const source = decode(decoderModule, sourceBytes);  // what this client holds
 
+  const models = await unary(client, 'ListModels', {});
+  assert.ok(models.models.some((m) => m.name === 'humanoid'), 'the humanoid model is listed');
   const response = await unary(client, 'Transfer', {
+    model: { name: 'humanoid' },
     source: { draco: sourceBytes },
     target: { draco: targetBytes },
     options: { output: { weights_format: 'WEIGHTS_FORMAT_DENSE' } },
@@ -147,11 +150,16 @@ test('Transfer through grpc-js with draco3d meshes keeps the decoded vertex orde
     assert.ok(Math.abs(sum - 1) < 1e-4, `weights of vertex ${i} sum to ${sum}`);
   }
   assert.equal(response.source_keypoints.positions.length, 3 * k);
-  assert.ok(response.model.name.length > 0 && response.model.version >= 1);
+  assert.equal(response.model.name, 'humanoid');
+  assert.ok(response.model.version >= 1);
 
   // A broken upload is INVALID_ARGUMENT with google.rpc.BadRequest details.
   await assert.rejects(
-    unary(client, 'Transfer', { source: { draco: Buffer.from('junk') }, target: { draco: targetBytes } }),
+    unary(client, 'Transfer', {
+      model: { name: 'humanoid' },
+      source: { draco: Buffer.from('junk') },
+      target: { draco: targetBytes },
+    }),
     (error) => {
       assert.equal(error.code, grpc.status.INVALID_ARGUMENT);
       assert.match(error.details, /source\.draco/);

@@ -159,17 +159,22 @@ TEST(PoseTransferRunner, TransfersAnyVertexCountAndRefusesBadMeshes) {
   std::filesystem::remove_all(root);
 }
 
-// The quick preset, shortened, end to end on a small generated data set: it trains,
-// checkpoints, resumes, publishes a version that loads and transfers with finite output.
-TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
-  const std::string root = TempDir("train");
+// A few identities and pairs of each kind: enough to train and validate for some steps.
+absl::Status GenerateSmallDataset(const std::string& dir) {
   synth::DatasetOptions data;
   data.train_humanoids = 2;
   data.train_quadrupeds = 1;
   data.test_humanoids = data.test_quadrupeds = 2;
   data.train_poses = 3;
   data.humanoid_pairs = data.quadruped_pairs = data.cross_resolution_pairs = 2;
-  ASSERT_TRUE(synth::GenerateDataset(data, root + "/data", nullptr).ok());
+  return synth::GenerateDataset(data, dir, nullptr);
+}
+
+// The quick preset, shortened, end to end on a small generated data set: it trains,
+// checkpoints, resumes, publishes a version that loads and transfers with finite output.
+TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
+  const std::string root = TempDir("train");
+  ASSERT_TRUE(GenerateSmallDataset(root + "/data").ok());
   PT_ASSERT_OK_AND_ASSIGN(TrainConfig config, PresetConfig("quick"));
   config.data = root + "/data";
   config.model_root = root + "/models";
@@ -204,13 +209,7 @@ TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
 // full model).
 TEST(Trainer, TwoGlooRanksMatchOneProcessWithTheCombinedBatch) {
   const std::string root = TempDir("ddp");
-  synth::DatasetOptions data;
-  data.train_humanoids = 2;
-  data.train_quadrupeds = 1;
-  data.test_humanoids = data.test_quadrupeds = 2;
-  data.train_poses = 3;
-  data.humanoid_pairs = data.quadruped_pairs = data.cross_resolution_pairs = 2;
-  ASSERT_TRUE(synth::GenerateDataset(data, root + "/data", nullptr).ok());
+  ASSERT_TRUE(GenerateSmallDataset(root + "/data").ok());
   const std::string common = std::string(POSETRANSFER_TRAIN_BINARY) + " --data " + root +
                              "/data --preset quick --facing_steps 2 --steps 3 --batch 2" +
                              " --threads 1 --seed 3 --model_root " + root + "/models";
