@@ -25,6 +25,9 @@ ABSL_FLAG(uint64_t, seed, 1, "Seed of initialisation and sampling.");
 ABSL_FLAG(int, threads, 0, "LibTorch threads; 0 = all cores.");
 ABSL_FLAG(int64_t, facing_steps, -1, "Override the preset's facing warm-up steps.");
 ABSL_FLAG(int, batch, 0, "Override the preset's global batch (quadruples per step).");
+ABSL_FLAG(double, skin_weight, -1, "Override the skinning loss weight (ablations: 0).");
+ABSL_FLAG(double, cycle_weight, -1, "Override the cycle loss weight (ablations: 0).");
+ABSL_FLAG(double, self_weight, -1, "Override the self-reconstruction loss weight.");
 ABSL_FLAG(int, world_size, 1, "Data-parallel ranks (or WORLD_SIZE).");
 ABSL_FLAG(int, rank, 0, "This process's rank (or RANK).");
 ABSL_FLAG(std::string, master_addr, "127.0.0.1", "Rank 0's address (or MASTER_ADDR).");
@@ -50,6 +53,11 @@ int main(int argc, char** argv) {
       absl::GetFlag(FLAGS_facing_steps) >= 0 ? absl::GetFlag(FLAGS_facing_steps) : config->facing_steps,
       absl::GetFlag(FLAGS_steps) > 0 ? absl::GetFlag(FLAGS_steps) : config->steps);
   if (absl::GetFlag(FLAGS_batch) > 0) config->batch = absl::GetFlag(FLAGS_batch);
+  for (auto [flag, weight] : {std::pair{&FLAGS_skin_weight, &config->loss.skin},
+                              {&FLAGS_cycle_weight, &config->loss.cycle},
+                              {&FLAGS_self_weight, &config->loss.self}}) {
+    if (absl::GetFlag(*flag) >= 0) *weight = absl::GetFlag(*flag);
+  }
   config->distributed.world_size = absl::GetFlag(FLAGS_world_size);
   config->distributed.rank = absl::GetFlag(FLAGS_rank);
   config->distributed.master_addr = absl::GetFlag(FLAGS_master_addr);

@@ -352,9 +352,15 @@ TEST_F(ServerTest, ExportsPrometheusMetrics) {
   bad.mutable_source()->set_draco("junk");
   (void)Call(bad, &response);
   httplib::Client http("127.0.0.1", server_->metrics_port());
-  // The metrics of a call are recorded just after its answer is sent.
+  // The metrics of a call are recorded just after its answer is sent: scrape until both
+  // calls are in (or give up after 10 s and let the expectations below say what is missing).
   std::string body;
-  for (int i = 0; i < 100 && body.find("INVALID_ARGUMENT") == std::string::npos; ++i) {
+  auto complete = [&] {
+    return body.find("code=\"OK\"} 1\n") != std::string::npos &&
+           body.find("code=\"INVALID_ARGUMENT\"} 1\n") != std::string::npos &&
+           body.find("posetransfer_in_flight_requests 0\n") != std::string::npos;
+  };
+  for (int i = 0; i < 1000 && !complete(); ++i) {
     const auto result = http.Get("/metrics");
     ASSERT_TRUE(result);
     EXPECT_EQ(result->status, 200);
