@@ -41,6 +41,10 @@ mkdir -p "$sample"
 cp samples/humanoid_src.obj "$sample/00_src.obj"
 cp samples/humanoid_tgt.obj "$sample/00_tgt.obj"
 cp samples/humanoid_gt.obj "$sample/00_gt.obj"
+echo -n "no transfer (the source as is): "
+rm -f "$sample/00_out.obj"
+"$bin/posetransfer-eval" --triplets "$sample" | tail -n 1
+echo -n "the transfer:                    "
 cp "$out/result.obj" "$sample/00_out.obj"
 "$bin/posetransfer-eval" --triplets "$sample" | tail -n 1
 
