@@ -19,6 +19,14 @@ std::string CodeName(absl::StatusCode code) {
   return name;
 }
 
+absl::Status Draining() {
+  return absl::UnavailableError("the server is shutting down; retry on another replica");
+}
+
+absl::Status Busy() {
+  return absl::ResourceExhaustedError("the server's request queue is full; retry with backoff");
+}
+
 std::string ModelDetail(const v1::ModelVersionId& id) {
   return id.name().empty() ? "" : absl::StrCat(" model=", id.name(), "/", id.version());
 }
@@ -79,13 +87,6 @@ int PoseTransferService::in_flight() const {
   return in_flight_;
 }
 
-static absl::Status Draining() {
-  return absl::UnavailableError("the server is shutting down; retry on another replica");
-}
-
-static absl::Status Busy() {
-  return absl::ResourceExhaustedError("the server's request queue is full; retry with backoff");
-}
 
 template <typename Work>
 grpc::ServerUnaryReactor* PoseTransferService::Unary(grpc::CallbackServerContext* context,

@@ -173,10 +173,8 @@ absl::StatusOr<std::string> EncodeResult(const pipeline::Mesh& source, const pip
   return pipeline::EncodeDraco(out, {}, options);
 }
 
-}  // namespace
-
 // Decodes, then analyses (or finds in the cache) one mesh of a request.
-static absl::StatusOr<std::shared_ptr<const AnalysisResult>> AnalyzeMesh(
+absl::StatusOr<std::shared_ptr<const AnalysisResult>> AnalyzeMesh(
     const ServableHandle& model, const v1::Mesh& proto, const DecodedMesh& mesh,
     const std::string& field, AnalysisCache& cache, MetricsRegistry& metrics, bool use_cache,
     v1::Timings& timings) {
@@ -198,6 +196,8 @@ static absl::StatusOr<std::shared_ptr<const AnalysisResult>> AnalyzeMesh(
   timings.set_analyze_ms(timings.analyze_ms() + MillisSince(start));
   return shared;
 }
+
+}  // namespace
 
 absl::Status RequestHandler::Transfer(const v1::TransferRequest& request,
                                       v1::TransferResponse& response,
@@ -320,7 +320,9 @@ absl::Status RequestHandler::Analyze(const v1::AnalyzeRequest& request,
   return absl::OkStatus();
 }
 
-static void FillStatus(const ModelState& state, v1::ModelStatus& out) {
+namespace {
+
+void FillStatus(const ModelState& state, v1::ModelStatus& out) {
   out.set_name(state.name);
   for (const VersionState& v : state.versions) {
     v1::VersionStatus& s = *out.add_versions();
@@ -337,6 +339,8 @@ static void FillStatus(const ModelState& state, v1::ModelStatus& out) {
     s.set_metrics_json(v.metrics_json);
   }
 }
+
+}  // namespace
 
 absl::Status RequestHandler::ListModels(v1::ListModelsResponse& response) const {
   for (const ModelState& state : models_.States()) FillStatus(state, *response.add_models());
