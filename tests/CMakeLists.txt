@@ -75,7 +75,8 @@ if(POSETRANSFER_WITH_TORCH)
   set_tests_properties(node_interop PROPERTIES LABELS "torch;interop" TIMEOUT 600)
   posetransfer_add_test(model_test LABEL torch
     SOURCES pipeline/model/model_test.cc
-    LIBS posetransfer_train posetransfer_model posetransfer_inference posetransfer_synth)
+    LIBS posetransfer_train posetransfer_model posetransfer_inference posetransfer_synth
+         posetransfer_eval posetransfer_codec)
   target_compile_definitions(model_test PRIVATE
     POSETRANSFER_TRAIN_BINARY="$<TARGET_FILE:posetransfer-train>")
   add_dependencies(model_test posetransfer-train)

@@ -9,6 +9,9 @@
 #include <torch/nn.h>
 #include <torch/optim/sgd.h>
 
+#include "pipeline/codec/mesh_file.h"
+#include "pipeline/eval/pair_list.h"
+#include "pipeline/geometry/pose_metrics.h"
 #include "pipeline/inference/pose_transfer_runner.h"
 #include "pipeline/model/model_repository.h"
 #include "pipeline/model/pose_transfer_net.h"
@@ -201,6 +204,42 @@ TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
   const synth::Character a = synth::BuildCharacter(Humanoid24Tree(), "a", 5);
   PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r, runner->Transfer(a.train.mesh, a.test.mesh, {}));
   EXPECT_TRUE(r.V.allFinite());
+  std::filesystem::remove_all(root);
+}
+
+// The quick preset, as shipped, on a small data set: the published model transfers the
+// held-out humanoid pairs better than leaving the source as it is.
+TEST(Trainer, QuickPresetBeatsTheSourceBaseline) {
+  const std::string root = TempDir("beats");
+  synth::DatasetOptions data;
+  data.train_humanoids = 6;
+  data.train_quadrupeds = 1;
+  data.test_humanoids = 3;
+  data.test_quadrupeds = 2;
+  data.train_poses = 8;
+  data.humanoid_pairs = 8;
+  data.quadruped_pairs = data.cross_resolution_pairs = 1;
+  ASSERT_TRUE(synth::GenerateDataset(data, root + "/data", nullptr).ok());
+  PT_ASSERT_OK_AND_ASSIGN(TrainConfig config, PresetConfig("quick"));
+  config.data = root + "/data";
+  config.model_root = root + "/models";
+  config.work_dir = root + "/work";
+  config.threads = 1;
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel published, Train(config, nullptr));
+  PT_ASSERT_OK_AND_ASSIGN(LoadedModel model, LoadModelVersion(published.directory));
+  PT_ASSERT_OK_AND_ASSIGN(const double model_pmd,
+                          ValidationPmd(model.net, root + "/data", "humanoid", 8));
+  PT_ASSERT_OK_AND_ASSIGN(const std::vector<PairEntry> pairs,
+                          ReadPairList(root + "/data", "humanoid"));
+  double source_pmd = 0;
+  for (const PairEntry& p : pairs) {
+    PT_ASSERT_OK_AND_ASSIGN(const AttributedMesh s, ReadMeshFile(p.source + ".drc"));
+    PT_ASSERT_OK_AND_ASSIGN(const AttributedMesh g, ReadMeshFile(p.truth + ".drc"));
+    PT_ASSERT_OK_AND_ASSIGN(const double pmd, PointwiseMeshDistance(s.mesh.V, g.mesh.V));
+    source_pmd += pmd * kMetricReportScale / pairs.size();
+  }
+  EXPECT_LT(model_pmd, source_pmd);
+  std::printf("quick model PMD %.2f, source %.2f\n", model_pmd, source_pmd);
   std::filesystem::remove_all(root);
 }
 
