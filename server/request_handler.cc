@@ -173,6 +173,24 @@ absl::StatusOr<std::string> EncodeResult(const pipeline::Mesh& source, const pip
   return pipeline::EncodeDraco(out, {}, options);
 }
 
+// The answer of one transfer (a TransferResponse or a TransferMotionFrame: they share
+// these fields); the source's weights and keypoints only `with_source`.
+template <typename Message>
+absl::Status FillTransfer(const pipeline::Mesh& source, const pipeline::RunnerResult& r,
+                          const Serving& serving, bool with_source, Message& out) {
+  const std::vector<std::string>& names = serving.model.runner->joint_names();
+  PT_ASSIGN_OR_RETURN(*out.mutable_deformed_draco(), EncodeResult(source, r.V, serving.format));
+  if (with_source) {
+    FillWeights(r.weights, names, serving.format, *out.mutable_weights());
+    FillKeypoints(r.source_keypoints, names, *out.mutable_source_keypoints());
+  }
+  FillKeypoints(r.target_keypoints, names, *out.mutable_target_keypoints());
+  FillKeypoints(r.result_keypoints, names, *out.mutable_result_keypoints());
+  FillRotations(r, names, *out.mutable_rotations());
+  FillModel(serving.model, *out.mutable_model());
+  return absl::OkStatus();
+}
+
 // Decodes, then analyses (or finds in the cache) one mesh of a request.
 absl::StatusOr<std::shared_ptr<const AnalysisResult>> AnalyzeMesh(
     const ServableHandle& model, const v1::Mesh& proto, const DecodedMesh& mesh,
@@ -208,8 +226,6 @@ absl::Status RequestHandler::Transfer(const v1::TransferRequest& request,
                                                              request.options().output(),
                                                              "options.output"));
   const ServableHandle& model = serving.model;
-  const OutputFormat& format = serving.format;
-  const std::vector<std::string>& names = model.runner->joint_names();
   PT_ASSIGN_OR_RETURN(const DecodedMesh source, DecodeMesh(request.source(), "source", limits_));
   PT_ASSIGN_OR_RETURN(const DecodedMesh target, DecodeMesh(request.target(), "target", limits_));
   timings.set_decode_ms(MillisSince(start));
@@ -227,13 +243,7 @@ absl::Status RequestHandler::Transfer(const v1::TransferRequest& request,
                       model.runner->Transfer(*s->analysis, *t->analysis, options));
   timings.set_transfer_ms(MillisSince(transfer_start));
   const absl::Time encode_start = absl::Now();
-  PT_ASSIGN_OR_RETURN(*response.mutable_deformed_draco(), EncodeResult(source.mesh, r.V, format));
-  FillWeights(r.weights, names, format, *response.mutable_weights());
-  FillKeypoints(r.source_keypoints, names, *response.mutable_source_keypoints());
-  FillKeypoints(r.target_keypoints, names, *response.mutable_target_keypoints());
-  FillKeypoints(r.result_keypoints, names, *response.mutable_result_keypoints());
-  FillRotations(r, names, *response.mutable_rotations());
-  FillModel(model, *response.mutable_model());
+  PT_RETURN_IF_ERROR(FillTransfer(source.mesh, r, serving, /*with_source=*/true, response));
   timings.set_encode_ms(MillisSince(encode_start));
   timings.set_total_ms(MillisSince(start));
   return absl::OkStatus();
@@ -255,8 +265,6 @@ absl::Status RequestHandler::TransferMotion(
                                                              request.options().output(),
                                                              "options.output"));
   const ServableHandle& model = serving.model;
-  const OutputFormat& format = serving.format;
-  const std::vector<std::string>& names = model.runner->joint_names();
   absl::Time start = absl::Now();
   PT_ASSIGN_OR_RETURN(const DecodedMesh source, DecodeMesh(request.source(), "source", limits_));
   v1::Timings source_timings;
@@ -281,16 +289,8 @@ absl::Status RequestHandler::TransferMotion(
                         model.runner->Transfer(*s->analysis, *t->analysis, options));
     timings.set_transfer_ms(MillisSince(transfer_start));
     const absl::Time encode_start = absl::Now();
-    PT_ASSIGN_OR_RETURN(*frame.mutable_deformed_draco(), EncodeResult(source.mesh, r.V, format));
     frame.set_index(i);
-    if (i == 0) {
-      FillWeights(r.weights, names, format, *frame.mutable_weights());
-      FillKeypoints(r.source_keypoints, names, *frame.mutable_source_keypoints());
-    }
-    FillKeypoints(r.target_keypoints, names, *frame.mutable_target_keypoints());
-    FillKeypoints(r.result_keypoints, names, *frame.mutable_result_keypoints());
-    FillRotations(r, names, *frame.mutable_rotations());
-    FillModel(model, *frame.mutable_model());
+    PT_RETURN_IF_ERROR(FillTransfer(source.mesh, r, serving, /*with_source=*/i == 0, frame));
     timings.set_encode_ms(MillisSince(encode_start));
     timings.set_total_ms(MillisSince(i == 0 ? start : frame_start));
     if (!emit(frame)) return absl::CancelledError("the client stopped reading the motion");

@@ -300,13 +300,13 @@ TEST_F(ServerTest, FullQueueIsResourceExhaustedAndDeadlinesAreHonoured) {
   Start(options);
   grpc::Status motion_status;
   int frames = 0;
-  std::thread motion = StartLongMotion(40, &motion_status, &frames);
+  std::thread motion = StartLongMotion(100, &motion_status, &frames);
   v1::TransferResponse response;
   const grpc::Status busy = Call(Request(Body(2), Body(2)), &response);
   EXPECT_EQ(busy.error_code(), grpc::RESOURCE_EXHAUSTED) << busy.error_message();
   motion.join();
   EXPECT_TRUE(motion_status.ok()) << motion_status.error_message();
-  EXPECT_EQ(frames, 40);
+  EXPECT_EQ(frames, 100);
 
   grpc::ClientContext context;
   context.set_deadline(std::chrono::system_clock::now() + std::chrono::microseconds(1));
@@ -442,23 +442,30 @@ TEST_F(ServerTest, ShutdownDrainsInFlightCallsAndRefusesNewOnes) {
   Start(options);
   grpc::Status motion_status;
   int frames = 0;
-  std::thread motion = StartLongMotion(30, &motion_status, &frames);
+  // Long enough (seconds) that the drain is still waiting for it below.
+  std::thread motion = StartLongMotion(200, &motion_status, &frames);
+  auto health = grpc::health::v1::Health::NewStub(channel_);
   std::atomic<bool> drained{false};
   std::thread stopper([&] { drained = server_->Shutdown(absl::Seconds(60)); });
-  // New calls are refused while the motion finishes.
-  while (server_->metrics().Value("posetransfer_requests_total",
-                                  {{"rpc", "Transfer"}, {"code", "UNAVAILABLE"}}) < 1) {
-    v1::TransferResponse response;
-    const grpc::Status s = Call(Request(Body(1), Body(1)), &response);
-    if (!s.ok()) {
-      EXPECT_EQ(s.error_code(), grpc::UNAVAILABLE);
+  // Health turns NOT_SERVING first; from then on new calls are refused.
+  grpc::health::v1::HealthCheckResponse state;
+  for (int i = 0; i < 1000; ++i) {
+    grpc::ClientContext context;
+    grpc::health::v1::HealthCheckRequest request;
+    if (health->Check(&context, request, &state).ok() &&
+        state.status() == grpc::health::v1::HealthCheckResponse::NOT_SERVING) {
       break;
     }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
+  EXPECT_EQ(state.status(), grpc::health::v1::HealthCheckResponse::NOT_SERVING);
+  v1::TransferResponse response;
+  const grpc::Status refused = Call(Request(Body(1), Body(1)), &response);
+  EXPECT_EQ(refused.error_code(), grpc::UNAVAILABLE) << refused.error_message();
   motion.join();
   stopper.join();
   EXPECT_TRUE(motion_status.ok()) << motion_status.error_message();
-  EXPECT_EQ(frames, 30);
+  EXPECT_EQ(frames, 200);
   EXPECT_TRUE(drained.load());
 }
 
