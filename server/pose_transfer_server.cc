@@ -85,6 +85,9 @@ absl::StatusOr<std::unique_ptr<PoseTransferServer>> PoseTransferServer::Start(
   builder.RegisterService(p.service.get());
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
   builder.SetMaxSendMessageSize(options.max_message_bytes);
+  // gRPC shares ports by default (SO_REUSEPORT): a second server on a taken port would
+  // silently split the traffic. Fail instead.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   p.grpc_server = builder.BuildAndStart();
   if (!p.grpc_server || p.port == 0) {
     return absl::UnavailableError(absl::StrCat("cannot listen on ", options.address));
@@ -146,6 +149,10 @@ bool PoseTransferServer::Shutdown(absl::Duration drain) {
     absl::MutexLock lock(&p.mu);
     if (p.shut_down) return true;
     p.shut_down = true;
+  }
+  if (!p.grpc_server) {  // Start failed before serving
+    p.stopped.Notify();
+    return true;
   }
   UpdateHealth();
   p.service->StartDraining();

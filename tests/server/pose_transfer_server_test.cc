@@ -314,6 +314,19 @@ TEST_F(ServerTest, FullQueueIsResourceExhaustedAndDeadlinesAreHonoured) {
             grpc::DEADLINE_EXCEEDED);
 }
 
+TEST_F(ServerTest, StartFailsCleanlyWhenThePortIsTaken) {
+  Start();
+  ServerOptions options;
+  options.address = absl::StrCat("127.0.0.1:", server_->port());
+  options.model_root = root_;
+  options.log_requests = false;
+  const auto second = PoseTransferServer::Start(options);
+  EXPECT_EQ(second.status().code(), absl::StatusCode::kUnavailable);
+  ServerOptions bad;
+  bad.worker_threads = 0;
+  EXPECT_EQ(PoseTransferServer::Start(bad).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
 TEST_F(ServerTest, ListsModelsAndReportsHealth) {
   Start();
   v1::ListModelsResponse list;
