@@ -10,7 +10,9 @@
 #include <torch/optim/sgd.h>
 
 #include "pipeline/codec/mesh_file.h"
+#include "pipeline/eval/oracle_transfer.h"
 #include "pipeline/eval/pair_list.h"
+#include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/geometry/pose_metrics.h"
 #include "pipeline/inference/pose_transfer_runner.h"
 #include "pipeline/model/model_repository.h"
@@ -102,6 +104,44 @@ TEST(Losses, CenteredErrorIgnoresTranslationOnly) {
   const at::Tensor a = at::randn({2, 50, 3});
   EXPECT_NEAR(CenteredSquaredError(a + 3.0, a).max().item<float>(), 0.0f, 1e-10f);
   EXPECT_GT(CenteredSquaredError(a * 1.1, a).min().item<float>(), 1e-4f);
+}
+
+// A perfect model (true keypoints, twists and weights: the oracle) makes the cycle and
+// self terms vanish: F(A, B) reproduces B, and F(D, F(A, C)) reproduces C, for rest-pose
+// A and D (posed ones add the LBS floor the oracle tests measure).
+TEST(Losses, CycleAndSelfTermsVanishForAPerfectModel) {
+  const KinematicTree& tree = Humanoid24Tree();
+  const synth::Character a = synth::BuildCharacter(tree, "a", 21);
+  const synth::Character b = synth::BuildCharacter(tree, "b", 22);
+  std::mt19937_64 rng(23);
+  const synth::Pose rest = synth::RestPose(tree), pose_b = synth::SamplePose(tree, rng),
+                    pose_c = synth::ClipPose(tree, "walk", 5, 30, 0.5, 1.0, 60.0);
+  auto posed = [&](const synth::Character& c, const synth::Pose& p) {
+    return synth::PoseRestMesh(tree, c.rest_joints, c.train.mesh.V, c.train.weights, p);
+  };
+  auto labels = [](const Keypoints& k, const synth::Pose& p) {
+    MeshLabels l;
+    l.keypoints = k;
+    l.local_rotations = p.local;
+    return l;
+  };
+  const synth::PosedMesh A = posed(a, rest), B = posed(a, pose_b), C = posed(b, pose_c),
+                         D = posed(b, rest);
+  auto term = [](const Vertices& x, const Vertices& y) {
+    return CenteredSquaredError(MatrixToTensor(x).unsqueeze(0), MatrixToTensor(y).unsqueeze(0))
+        .item<double>();
+  };
+  const OracleResult self = OracleTransfer(tree, A.V, a.train.weights, labels(A.joints, rest),
+                                           labels(B.joints, pose_b), true);
+  const OracleResult main = OracleTransfer(tree, A.V, a.train.weights, labels(A.joints, rest),
+                                           labels(C.joints, pose_c), true);
+  const OracleResult cycle = OracleTransfer(tree, D.V, b.train.weights, labels(D.joints, rest),
+                                            labels(main.keypoints, pose_c), true);
+  EXPECT_LT(term(self.V, B.V), 1e-12);
+  EXPECT_LT(term(cycle.V, C.V), 1e-12);
+  // Sanity: the terms do measure pose differences.
+  EXPECT_GT(term(D.V, C.V), 1e-4);
+  EXPECT_GT(term(A.V, B.V), 1e-4);
 }
 
 TEST(ModelRepository, PublishLoadAndRefuseDamage) {
