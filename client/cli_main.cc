@@ -1,5 +1,5 @@
 // posetransfer: the command-line client of posetransfer-server (no LibTorch).
-//   posetransfer transfer SOURCE TARGET -o OUT [--weights W.csv]
+//   posetransfer transfer SOURCE TARGET -o OUT [--weights W.csv] [--preview P.png]
 //   posetransfer models
 //   posetransfer health
 // Exit codes: 0 ok, 2 usage, 3 input/output file, 4 the server refused the request,
@@ -23,6 +23,8 @@
 #include "pipeline/codec/draco_codec.h"
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/common/file_io.h"
+#include "pipeline/geometry/canonical_frame.h"
+#include "pipeline/render/rasterizer.h"
 #include "posetransfer/v1/posetransfer.grpc.pb.h"
 
 ABSL_FLAG(std::string, server, "127.0.0.1:50051", "posetransfer-server address");
@@ -30,6 +32,7 @@ ABSL_FLAG(std::string, o, "", "output mesh (.obj, .ply, .drc)");
 ABSL_FLAG(std::string, model, "", "model name (default: the server's default)");
 ABSL_FLAG(int64_t, version, 0, "model version (0 = newest)");
 ABSL_FLAG(std::string, weights, "", "also write the source's skinning weights (CSV, V x K)");
+ABSL_FLAG(std::string, preview, "", "also render source | target | result to this PNG");
 ABSL_FLAG(std::string, up, "+y", "up axis of both inputs (+y, +z, -z, ...)");
 ABSL_FLAG(bool, keep_orientation, false, "keep the source's global orientation");
 ABSL_FLAG(double, deadline, 120, "seconds to wait for the server");
@@ -97,9 +100,37 @@ absl::StatusOr<std::pair<pipeline::Mesh, std::string>> LoadForUpload(const std::
   return std::make_pair(std::move(m->mesh), *std::move(bytes));
 }
 
+// Source | target | result side by side, each turned +Y up, all at one scale.
+absl::Status WritePreview(const std::string& path, const std::vector<pipeline::Mesh>& meshes,
+                          const std::string& up) {
+  absl::StatusOr<pipeline::UpAxis> axis = pipeline::ParseUpAxis(up);
+  if (!axis.ok()) return axis.status();
+  const Eigen::Matrix3f to_y = pipeline::UpAxisToYUp(*axis).cast<float>();
+  constexpr int kTile = 360;
+  pipeline::Image image(kTile * static_cast<int>(meshes.size()), kTile * 4 / 3);
+  float height = 0;
+  std::vector<pipeline::Mesh> upright = meshes;
+  for (pipeline::Mesh& m : upright) {
+    m.V = m.V * to_y.transpose();
+    height = std::max(height, m.V.col(1).maxCoeff() - m.V.col(1).minCoeff());
+  }
+  const Eigen::Vector3f colors[] = {{0.55f, 0.65f, 0.85f}, {0.9f, 0.6f, 0.4f}, {0.5f, 0.8f, 0.5f}};
+  for (size_t i = 0; i < upright.size(); ++i) {
+    pipeline::TileView view;
+    view.x = static_cast<int>(i) * kTile;
+    view.width = kTile;
+    view.height = image.height;
+    view.color = colors[i % 3];
+    view.world_height = 1.1f * height;
+    pipeline::RenderMesh(upright[i], view, &image);
+  }
+  return pipeline::WritePng(image, path);
+}
+
 int Transfer(const std::vector<std::string>& args) {
   if (args.size() != 2 || absl::GetFlag(FLAGS_o).empty()) {
-    return Fail(kUsage, "usage: posetransfer transfer SOURCE TARGET -o OUT [--weights W.csv]");
+    return Fail(kUsage,
+                "usage: posetransfer transfer SOURCE TARGET -o OUT [--weights W.csv] [--preview P.png]");
   }
   const std::string out = absl::GetFlag(FLAGS_o);
   if (!pipeline::MeshFormatFromPath(out).ok()) {
@@ -147,6 +178,13 @@ int Transfer(const std::vector<std::string>& args) {
     }
     if (absl::Status ws = pipeline::WriteFileAtomically(path, csv); !ws.ok()) {
       return Fail(kFile, absl::StrCat(path, ": ", ws.message()));
+    }
+  }
+  if (const std::string path = absl::GetFlag(FLAGS_preview); !path.empty()) {
+    if (absl::Status p = WritePreview(path, {source->first, target->first, deformed->mesh},
+                                      absl::GetFlag(FLAGS_up));
+        !p.ok()) {
+      return Fail(kFile, absl::StrCat(path, ": ", p.message()));
     }
   }
   std::printf("%s: %lld vertices in the pose of %s (model %s/%lld, %.0f ms on the server)\n",

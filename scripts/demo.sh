@@ -3,6 +3,7 @@
 # models, transfers the sample pose through the CLI and writes the result to out/demo/:
 #   result.obj   samples/humanoid_src.obj in the pose of samples/humanoid_tgt.obj
 #   weights.csv  the source's predicted skinning weights (V x 24, joint names in row 1)
+#   preview.png  source | target | result, rendered on the CPU
 #   server.log   one line per request
 # then scores the result against the sample's ground truth (samples/humanoid_gt.obj).
 set -euo pipefail
@@ -33,7 +34,8 @@ done
 
 echo "== transferring samples/humanoid_src.obj into the pose of samples/humanoid_tgt.obj"
 "$bin/posetransfer" transfer samples/humanoid_src.obj samples/humanoid_tgt.obj \
-  -o "$out/result.obj" --weights "$out/weights.csv" --server "$address"
+  -o "$out/result.obj" --weights "$out/weights.csv" --preview "$out/preview.png" \
+  --server "$address"
 
 echo "== scoring against the sample's ground truth (x1e-4)"
 sample="$out/sample"
@@ -52,4 +54,4 @@ kill -TERM $server
 wait $server
 trap - EXIT
 echo
-echo "demo: wrote $out/result.obj, $out/weights.csv and $out/server.log"
+echo "demo: wrote $out/result.obj, weights.csv, preview.png and server.log"

@@ -73,6 +73,12 @@ if(POSETRANSFER_WITH_TORCH)
             $<TARGET_FILE:posetransfer-server> ${PROJECT_SOURCE_DIR}/models
             ${CMAKE_BINARY_DIR}/node)
   set_tests_properties(node_interop PROPERTIES LABELS "torch;interop" TIMEOUT 600)
+  # The CLI end to end against the server binary on the shipped models.
+  add_test(NAME cli_end_to_end
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/client/cli_test.sh $<TARGET_FILE_DIR:posetransfer>
+            ${PROJECT_SOURCE_DIR}/models ${PROJECT_SOURCE_DIR}/samples
+            ${CMAKE_BINARY_DIR}/cli_test)
+  set_tests_properties(cli_end_to_end PROPERTIES LABELS "torch;interop" TIMEOUT 600)
   posetransfer_add_test(model_test LABEL torch
     SOURCES pipeline/model/model_test.cc
     LIBS posetransfer_train posetransfer_model posetransfer_inference posetransfer_synth
