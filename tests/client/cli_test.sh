@@ -5,18 +5,10 @@
 set -euo pipefail
 bin=$1 models=$2 samples=$3 work=$4
 rm -rf "$work" && mkdir -p "$work"
-log="$work/server.log"
-"$bin/posetransfer-server" --address 127.0.0.1:0 --model_root "$models" --default_model humanoid \
-  --worker_threads 1 2> "$log" &
-pid=$!
-trap 'kill $pid 2>/dev/null || true' EXIT
-port=""
-for _ in $(seq 1 300); do
-  port=$(sed -n 's/.*listening on port \([0-9]*\).*/\1/p' "$log")
-  [[ -n $port ]] && break
-  sleep 0.1
-done
-[[ -n $port ]] || { cat "$log" >&2; exit 1; }
+source "$(dirname "$0")/../testing/start_server.sh"
+start_server "$bin/posetransfer-server" "$work/server.log" --model_root "$models" \
+  --default_model humanoid --worker_threads 1
+port=$server_port
 cli() { "$bin/posetransfer" --server "127.0.0.1:$port" "$@"; }
 expect_code() {  # CODE COMMAND...
   local want=$1; shift
@@ -55,7 +47,5 @@ expect_code 4 cli transfer "$samples/humanoid_src.obj" "$samples/humanoid_tgt.ob
   --model dragon
 grep -q "field model" "$work/err.txt"
 expect_code 5 "$bin/posetransfer" --server 127.0.0.1:1 --deadline 2 models
-kill -TERM $pid
-wait $pid
-trap - EXIT
+stop_server
 echo "cli_test: ok"

@@ -11,20 +11,8 @@ if ! cmp -s "$here/package-lock.json" "$work/package-lock.json" || [[ ! -d $work
   (cd "$work" && npm ci --no-audit --no-fund --loglevel=error)
 fi
 log="$work/server.log"
-"$server" --address 127.0.0.1:0 --model_root "$models" --worker_threads 1 2> "$log" &
-pid=$!
-trap 'kill $pid 2>/dev/null || true' EXIT
-port=""
-for _ in $(seq 1 300); do
-  port=$(sed -n 's/.*listening on port \([0-9]*\).*/\1/p' "$log")
-  [[ -n $port ]] && break
-  kill -0 $pid 2>/dev/null || { cat "$log" >&2; exit 1; }
-  sleep 0.1
-done
-[[ -n $port ]] || { echo "server did not start" >&2; cat "$log" >&2; exit 1; }
-POSETRANSFER_ADDRESS=127.0.0.1:$port NODE_PATH="$work/node_modules" node --test "$here/interop.test.js"
-# SIGTERM drains and exits 0.
-kill -TERM $pid
-wait $pid
-trap - EXIT
+source "$here/../testing/start_server.sh"
+start_server "$server" "$log" --model_root "$models" --worker_threads 1
+POSETRANSFER_ADDRESS=127.0.0.1:$server_port NODE_PATH="$work/node_modules" node --test "$here/interop.test.js"
+stop_server
 grep -q "rpc=Transfer" "$log"
