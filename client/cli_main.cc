@@ -76,17 +76,14 @@ void SetDeadline(grpc::ClientContext& context) {
                        std::chrono::milliseconds(static_cast<int64_t>(absl::GetFlag(FLAGS_deadline) * 1e3)));
 }
 
-absl::StatusOr<v1::UpAxis> UpAxisFlag() {
-  const std::string up = absl::GetFlag(FLAGS_up);
-  const std::vector<std::pair<std::string, v1::UpAxis>> axes = {
-      {"+y", v1::UP_AXIS_PLUS_Y},  {"y", v1::UP_AXIS_PLUS_Y},  {"+z", v1::UP_AXIS_PLUS_Z},
-      {"z", v1::UP_AXIS_PLUS_Z},   {"+x", v1::UP_AXIS_PLUS_X}, {"x", v1::UP_AXIS_PLUS_X},
-      {"-y", v1::UP_AXIS_MINUS_Y}, {"-z", v1::UP_AXIS_MINUS_Z}, {"-x", v1::UP_AXIS_MINUS_X}};
-  for (const auto& [name, axis] : axes) {
-    if (up == name) return axis;
-  }
-  return absl::InvalidArgumentError(absl::StrCat("--up ", up, ": use +y, +z, +x, -y, -z or -x"));
+absl::StatusOr<pipeline::UpAxis> UpAxisFlag() {
+  absl::StatusOr<pipeline::UpAxis> up = pipeline::ParseUpAxis(absl::GetFlag(FLAGS_up));
+  if (!up.ok()) return absl::InvalidArgumentError(absl::StrCat("--up: ", up.status().message()));
+  return up;
 }
+
+// The proto's axes 1..6 are pipeline::UpAxis in the same order.
+v1::UpAxis ToProto(pipeline::UpAxis up) { return static_cast<v1::UpAxis>(static_cast<int>(up) + 1); }
 
 // Reads a mesh file and encodes it for the wire in its file's vertex order (sequential
 // Draco keeps it), so answers line up with the user's file.
@@ -102,10 +99,8 @@ absl::StatusOr<std::pair<pipeline::Mesh, std::string>> LoadForUpload(const std::
 
 // Source | target | result side by side, each turned +Y up, all at one scale.
 absl::Status WritePreview(const std::string& path, const std::vector<pipeline::Mesh>& meshes,
-                          const std::string& up) {
-  absl::StatusOr<pipeline::UpAxis> axis = pipeline::ParseUpAxis(up);
-  if (!axis.ok()) return axis.status();
-  const Eigen::Matrix3f to_y = pipeline::UpAxisToYUp(*axis).cast<float>();
+                          pipeline::UpAxis up) {
+  const Eigen::Matrix3f to_y = pipeline::UpAxisToYUp(up).cast<float>();
   constexpr int kTile = 360;
   pipeline::Image image(kTile * static_cast<int>(meshes.size()), kTile * 4 / 3);
   float height = 0;
@@ -136,7 +131,7 @@ int Transfer(const std::vector<std::string>& args) {
   if (!pipeline::MeshFormatFromPath(out).ok()) {
     return Fail(kUsage, absl::StrCat("-o ", out, ": use .obj, .ply or .drc"));
   }
-  absl::StatusOr<v1::UpAxis> up = UpAxisFlag();
+  absl::StatusOr<pipeline::UpAxis> up = UpAxisFlag();
   if (!up.ok()) return Fail(kUsage, std::string(up.status().message()));
   auto source = LoadForUpload(args[0]);
   if (!source.ok()) return Fail(kFile, std::string(source.status().message()));
@@ -147,9 +142,9 @@ int Transfer(const std::vector<std::string>& args) {
   request.mutable_model()->set_name(absl::GetFlag(FLAGS_model));
   request.mutable_model()->set_version(absl::GetFlag(FLAGS_version));
   request.mutable_source()->set_draco(source->second);
-  request.mutable_source()->set_up_axis(*up);
+  request.mutable_source()->set_up_axis(ToProto(*up));
   request.mutable_target()->set_draco(target->second);
-  request.mutable_target()->set_up_axis(*up);
+  request.mutable_target()->set_up_axis(ToProto(*up));
   request.mutable_options()->set_keep_source_orientation(absl::GetFlag(FLAGS_keep_orientation));
   if (!absl::GetFlag(FLAGS_weights).empty()) {
     request.mutable_options()->mutable_output()->set_weights_format(v1::WEIGHTS_FORMAT_DENSE);
@@ -181,8 +176,7 @@ int Transfer(const std::vector<std::string>& args) {
     }
   }
   if (const std::string path = absl::GetFlag(FLAGS_preview); !path.empty()) {
-    if (absl::Status p = WritePreview(path, {source->first, target->first, deformed->mesh},
-                                      absl::GetFlag(FLAGS_up));
+    if (absl::Status p = WritePreview(path, {source->first, target->first, deformed->mesh}, *up);
         !p.ok()) {
       return Fail(kFile, absl::StrCat(path, ": ", p.message()));
     }

@@ -58,6 +58,17 @@ at::Tensor YawRotation(const at::Tensor& cos_sin) {
   return at::stack({c, o, s, o, i, o, -s, o, c}, -1).view({-1, 3, 3});
 }
 
+at::Tensor NearestNeighbours(const at::Tensor& points, int64_t k) {
+  return std::get<1>(at::cdist(points, points).topk(k + 1, -1, /*largest=*/false)).narrow(-1, 1, k);
+}
+
+at::Tensor NeighbourOffsets(const at::Tensor& points, const at::Tensor& neighbours) {
+  const int64_t b = points.size(0), n = points.size(1), k = neighbours.size(-1);
+  const at::Tensor gathered =
+      points.gather(1, neighbours.reshape({b, n * k, 1}).expand({b, n * k, 3})).view({b, n, k, 3});
+  return gathered - points.unsqueeze(2);
+}
+
 at::Tensor BoneDistances(const KinematicTree& tree, const at::Tensor& points,
                          const at::Tensor& joints) {
   const at::Tensor a = joints.unsqueeze(1);                      // (B, 1, K, 3)
@@ -97,18 +108,15 @@ at::Tensor PoseTransferNetImpl::FacingLogits(const at::Tensor& points) {
           ? points.index_select(1, at::linspace(0, n - 1, kFacingPoints, points.options()).to(at::kLong))
           : points;
   const int64_t b = p.size(0), m = p.size(1), k = std::min<int64_t>(kFacingNeighbours, m - 1);
-  const at::Tensor neighbours =
-      std::get<1>(at::cdist(p, p).topk(k + 1, -1, /*largest=*/false)).narrow(-1, 1, k);  // (B, M, k)
-  const at::Tensor gathered =
-      p.gather(1, neighbours.reshape({b, m * k, 1}).expand({b, m * k, 3})).view({b, m, k, 3});
-  const at::Tensor edges = at::cat({p.unsqueeze(2).expand({b, m, k, 3}), (gathered - p.unsqueeze(2)) * 10.0}, -1);
+  const at::Tensor offsets = NeighbourOffsets(p, NearestNeighbours(p, k));  // (B, M, k, 3)
+  const at::Tensor edges = at::cat({p.unsqueeze(2).expand({b, m, k, 3}), offsets * 10.0}, -1);
   const at::Tensor local = std::get<0>(facing_edges_->forward(edges).max(2));  // (B, M, l)
   return facing_head_->forward(
       std::get<0>(facing_encoder_->forward(at::cat({p, local}, -1)).max(1)));
 }
 
 at::Tensor PoseTransferNetImpl::FacingLogitsOverTurns(const at::Tensor& points) {
-  const int64_t b = points.size(0), n = points.size(1);
+  const int64_t b = points.size(0);
   std::vector<at::Tensor> turned;
   for (int64_t t = 0; t < kFacingTurns; ++t) {
     const double angle = t * (2 * M_PI / kFacingTurns);

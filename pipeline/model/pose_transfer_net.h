@@ -96,6 +96,13 @@ at::Tensor FacingBin(const at::Tensor& cos_sin);
 /// Rotations about +Y (B, 3, 3) from (cos, sin) pairs (B, 2), normalised first.
 at::Tensor YawRotation(const at::Tensor& cos_sin);
 
+/// Indices (B, N, k) of the k nearest other points of each point of `points` (B, N, 3).
+at::Tensor NearestNeighbours(const at::Tensor& points, int64_t k);
+
+/// Offsets (B, N, k, 3) from each point of `points` (B, N, 3) to its `neighbours`
+/// (B, N, k indices, e.g. from NearestNeighbours).
+at::Tensor NeighbourOffsets(const at::Tensor& points, const at::Tensor& neighbours);
+
 /// Distances (B, N, K) from points (B, N, 3) to the K bone segments of `tree` given its
 /// joints (B, K, 3): bone k runs from joint k to its primary child, or for a leaf along
 /// its parent's bone by kLeafBoneExtension of that bone's length.

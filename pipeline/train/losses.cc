@@ -7,18 +7,9 @@
 namespace posetransfer::pipeline {
 namespace {
 
-// Pairs of neighbouring points (B, P, 8) by Euclidean distance, for the edge term.
-at::Tensor NearestNeighbours(const at::Tensor& points, int64_t k) {
-  const at::Tensor d = at::cdist(points, points);
-  return std::get<1>(d.topk(k + 1, /*dim=*/-1, /*largest=*/false)).narrow(-1, 1, k);
-}
-
 // Lengths (B, P, k) of the edges from each point to its neighbours.
 at::Tensor EdgeLengths(const at::Tensor& points, const at::Tensor& neighbours) {
-  const int64_t b = points.size(0), p = points.size(1), k = neighbours.size(-1);
-  const at::Tensor gathered =
-      points.gather(1, neighbours.reshape({b, p * k, 1}).expand({b, p * k, 3})).view({b, p, k, 3});
-  return (gathered - points.unsqueeze(2)).square().sum(-1).clamp_min(1e-12).sqrt();
+  return NeighbourOffsets(points, neighbours).square().sum(-1).clamp_min(1e-12).sqrt();
 }
 
 at::Tensor ToWorld(const TrainingBatch& batch, int role, const at::Tensor& canonical) {

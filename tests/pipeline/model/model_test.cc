@@ -9,9 +9,8 @@
 #include <torch/nn.h>
 #include <torch/optim/sgd.h>
 
-#include "pipeline/codec/mesh_file.h"
+#include "pipeline/eval/evaluate.h"
 #include "pipeline/eval/oracle_transfer.h"
-#include "pipeline/eval/pair_list.h"
 #include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/geometry/pose_metrics.h"
 #include "pipeline/inference/pose_transfer_runner.h"
@@ -269,15 +268,11 @@ TEST(Trainer, QuickPresetBeatsTheSourceBaseline) {
   PT_ASSERT_OK_AND_ASSIGN(LoadedModel model, LoadModelVersion(published.directory));
   PT_ASSERT_OK_AND_ASSIGN(const double model_pmd,
                           ValidationPmd(model.net, root + "/data", "humanoid", 8));
-  PT_ASSERT_OK_AND_ASSIGN(const std::vector<PairEntry> pairs,
-                          ReadPairList(root + "/data", "humanoid"));
-  double source_pmd = 0;
-  for (const PairEntry& p : pairs) {
-    PT_ASSERT_OK_AND_ASSIGN(const AttributedMesh s, ReadMeshFile(p.source + ".drc"));
-    PT_ASSERT_OK_AND_ASSIGN(const AttributedMesh g, ReadMeshFile(p.truth + ".drc"));
-    PT_ASSERT_OK_AND_ASSIGN(const double pmd, PointwiseMeshDistance(s.mesh.V, g.mesh.V));
-    source_pmd += pmd * kMetricReportScale / pairs.size();
-  }
+  PT_ASSERT_OK_AND_ASSIGN(const TransferMethod source, BuiltinMethod("source"));
+  PT_ASSERT_OK_AND_ASSIGN(const ListReport baseline,
+                          EvaluateList(root + "/data", "humanoid", source));
+  ASSERT_EQ(baseline.scored, 8);
+  const double source_pmd = baseline.pmd;
   EXPECT_LT(model_pmd, source_pmd);
   std::printf("quick model PMD %.2f, source %.2f\n", model_pmd, source_pmd);
   std::filesystem::remove_all(root);
