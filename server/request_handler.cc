@@ -74,7 +74,6 @@ absl::StatusOr<OutputFormat> CheckOutput(const v1::OutputOptions& in, int joints
                          "top_k must be in [1, ", joints, "] for this model, got ", in.top_k())),
                      field + ".top_k");
   }
-  out.top_k = std::min(out.top_k, joints);
   if (in.position_bits() != 0 && (in.position_bits() < 8 || in.position_bits() > 30)) {
     return WithField(absl::InvalidArgumentError(absl::StrCat(
                          "position_bits must be 0 (lossless) or in [8, 30], got ", in.position_bits())),

@@ -12,7 +12,9 @@
 #include <torch/serialize.h>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/common/file_io.h"
 #include "pipeline/common/status_macros.h"
@@ -54,6 +56,29 @@ bool SameModelAndData(const std::string& saved, const std::string& current) {
     j->erase("milestones");
   }
   return a == b;
+}
+
+// The first columns after `step` of log.csv (total, keypoint, skin, cycle, self) over
+// the whole run, resumed parts included: rows logged after the last checkpoint of a
+// killed run are replaced by the resumed run's rows for the same steps.
+void ReadLossCurves(const std::string& csv_path, std::vector<double>& steps,
+                    std::vector<std::vector<double>>& curves) {
+  std::ifstream in(csv_path);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    const std::vector<std::string> cells = absl::StrSplit(line, ',');
+    double values[6];
+    bool ok = cells.size() >= 6;
+    for (int c = 0; ok && c < 6; ++c) ok = absl::SimpleAtod(cells[static_cast<size_t>(c)], &values[c]);
+    if (!ok) continue;
+    while (!steps.empty() && steps.back() >= values[0]) {
+      steps.pop_back();
+      for (std::vector<double>& curve : curves) curve.pop_back();
+    }
+    steps.push_back(values[0]);
+    for (size_t c = 0; c < curves.size(); ++c) curves[c].push_back(values[c + 1]);
+  }
 }
 
 }  // namespace
@@ -257,8 +282,6 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   std::ofstream csv;
   if (lead) csv.open(csv_path, step == 0 ? std::ios::trunc : std::ios::app);
   if (lead && step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,lr,steps_per_s,val_pmd\n";
-  std::vector<std::vector<double>> curves(5);
-  std::vector<double> curve_steps;
   const std::string list = config.species;
   double last_val = -1;
   auto start = std::chrono::steady_clock::now();
@@ -301,8 +324,6 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
                              values[1], values[2], values[3], values[4], values[5], values[6], lr, rate,
                              last_val >= 0 ? absl::StrFormat("%.3f", last_val) : "")
           << std::flush;
-      curve_steps.push_back(static_cast<double>(step));
-      for (int c = 0; c < 5; ++c) curves[c].push_back(values[c]);
       say(absl::StrFormat(
           "step %d/%d  loss %.4g (kp %.3g skin %.3g cycle %.3g self %.3g facing %.3g)  %.2f steps/s  ETA %.0f s%s",
           step, total_steps, values[0], values[1], values[2], values[3], values[4], values[6], rate, eta,
@@ -313,6 +334,10 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   PT_RETURN_IF_ERROR(save_checkpoint());
   if (group) PT_RETURN_IF_ERROR(group->Barrier());
   if (!lead) return PublishedModel{};
+  csv.close();
+  std::vector<std::vector<double>> curves(5);
+  std::vector<double> curve_steps;
+  ReadLossCurves(csv_path, curve_steps, curves);
   if (!curve_steps.empty()) {
     (void)WriteLossCurvePng(config.work_dir + "/loss_curve.png", curve_steps, curves,
                             {"total", "keypoint", "skin", "cycle", "self"});
