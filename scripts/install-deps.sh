@@ -14,6 +14,8 @@ packages=(
   libcpp-httplib-dev
   # geometry and mesh codec
   libeigen3-dev libdraco-dev draco
+  # glTF / GLB in the CLI
+  libtinygltf-dev
   # procedural characters, data sidecars and previews
   libmeshoptimizer-dev nlohmann-json3-dev libpng-dev
   # tests and benchmarks

@@ -30,10 +30,11 @@ posetransfer_add_test(codec_test LABEL notorch
   SOURCES
     pipeline/codec/draco_codec_test.cc
     pipeline/codec/draco_fuzz_test.cc
+    pipeline/codec/gltf_scene_test.cc
     pipeline/codec/mesh_file_test.cc
     pipeline/codec/obj_io_test.cc
     pipeline/codec/ply_io_test.cc
-  LIBS posetransfer_codec)
+  LIBS posetransfer_codec nlohmann_json::nlohmann_json)
 
 posetransfer_add_test(data_render_test LABEL notorch
   SOURCES

@@ -3,6 +3,8 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/strip.h"
+#include "pipeline/codec/gltf_scene.h"
 #include "pipeline/codec/obj_io.h"
 #include "pipeline/codec/ply_io.h"
 #include "pipeline/common/file_io.h"
@@ -15,8 +17,9 @@ absl::StatusOr<MeshFormat> MeshFormatFromPath(absl::string_view path) {
   if (absl::EndsWith(lower, ".obj")) return MeshFormat::kObj;
   if (absl::EndsWith(lower, ".ply")) return MeshFormat::kPly;
   if (absl::EndsWith(lower, ".drc")) return MeshFormat::kDraco;
-  return absl::InvalidArgumentError(
-      absl::StrCat("unsupported mesh file '", path, "'; use .obj, .ply or .drc"));
+  if (IsGltfPath(lower)) return MeshFormat::kGltf;
+  return absl::InvalidArgumentError(absl::StrCat("unsupported mesh file '", path,
+                                                 "'; use .obj, .ply, .drc, .glb or .gltf"));
 }
 
 absl::StatusOr<AttributedMesh> DecodeMeshBytes(absl::string_view bytes,
@@ -28,7 +31,10 @@ absl::StatusOr<AttributedMesh> DecodeMeshBytes(absl::string_view bytes,
   }
   if (absl::StartsWith(bytes, "DRACO")) return DecodeDraco(bytes, options);
   AttributedMesh out;
-  if (absl::StartsWith(bytes, "ply")) {
+  if (absl::StartsWith(bytes, "glTF") || absl::StartsWith(absl::StripLeadingAsciiWhitespace(bytes), "{")) {
+    PT_ASSIGN_OR_RETURN(const GltfScene scene, GltfScene::Parse(bytes, "", options.limits));
+    out.mesh = scene.mesh();
+  } else if (absl::StartsWith(bytes, "ply")) {
     PT_ASSIGN_OR_RETURN(out.mesh, ParsePly(bytes));
   } else {
     PT_ASSIGN_OR_RETURN(out.mesh, ParseObj(bytes));
@@ -39,6 +45,10 @@ absl::StatusOr<AttributedMesh> DecodeMeshBytes(absl::string_view bytes,
 
 absl::StatusOr<AttributedMesh> ReadMeshFile(const std::string& path,
                                             const DracoDecodeOptions& options) {
+  if (IsGltfPath(path)) {  // a .gltf may name buffers next to it
+    PT_ASSIGN_OR_RETURN(const GltfScene scene, GltfScene::Read(path, options.limits));
+    return AttributedMesh{scene.mesh(), {}};
+  }
   PT_ASSIGN_OR_RETURN(const std::string bytes, ReadFileBytes(path, options.max_bytes));
   absl::StatusOr<AttributedMesh> mesh = DecodeMeshBytes(bytes, options);
   if (!mesh.ok()) {
@@ -63,6 +73,8 @@ absl::Status WriteMeshFile(const std::string& path, const AttributedMesh& mesh,
       PT_ASSIGN_OR_RETURN(bytes, EncodeDraco(mesh.mesh, mesh.attributes, draco_options));
       break;
     }
+    case MeshFormat::kGltf:
+      return WriteGltf(path, mesh.mesh);
   }
   return WriteFileAtomically(path, bytes);
 }

@@ -1,5 +1,6 @@
-// Mesh files on disk: OBJ, PLY and Draco (.drc), chosen by content (PLY and Draco have
-// magic bytes; anything else is read as OBJ) when reading and by extension when writing.
+// Mesh files on disk: OBJ, PLY, Draco (.drc) and glTF (.glb / .gltf, see gltf_scene.h),
+// chosen by content (PLY, Draco and GLB have magic bytes, glTF JSON starts with '{';
+// anything else is read as OBJ) when reading and by extension when writing.
 #ifndef POSETRANSFER_PIPELINE_CODEC_MESH_FILE_H_
 #define POSETRANSFER_PIPELINE_CODEC_MESH_FILE_H_
 
@@ -13,9 +14,9 @@
 
 namespace posetransfer::pipeline {
 
-enum class MeshFormat { kObj, kPly, kDraco };
+enum class MeshFormat { kObj, kPly, kDraco, kGltf };
 
-/// Format named by a path's extension (.obj, .ply, .drc; case-insensitive), or
+/// Format named by a path's extension (.obj, .ply, .drc, .glb, .gltf; case-insensitive), or
 /// InvalidArgument naming the supported extensions.
 absl::StatusOr<MeshFormat> MeshFormatFromPath(absl::string_view path);
 
@@ -30,7 +31,7 @@ absl::StatusOr<AttributedMesh> ReadMeshFile(const std::string& path,
                                             const DracoDecodeOptions& options = {});
 
 /// Writes `mesh` in the format of `path`'s extension. Attributes are stored only in Draco
-/// files. The file is written to a temporary name and renamed, so a failure never leaves
+/// files; glTF files get a plain mesh (see WriteGltf for rigs). The file is written to a temporary name and renamed, so a failure never leaves
 /// a half-written file at `path`.
 absl::Status WriteMeshFile(const std::string& path, const AttributedMesh& mesh,
                            const DracoEncodeOptions& draco_options = {});

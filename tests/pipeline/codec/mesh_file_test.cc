@@ -22,7 +22,7 @@ std::string TempPath(const std::string& name) {
 
 TEST(MeshFile, EveryFormatRoundTripsInOrder) {
   const Mesh mesh = testing::Shuffled(testing::Icosphere(2), 1);
-  for (const char* ext : {".obj", ".ply", ".drc", ".DRC"}) {
+  for (const char* ext : {".obj", ".ply", ".drc", ".DRC", ".glb", ".gltf"}) {
     const std::string path = TempPath(std::string("round_trip") + ext);
     ASSERT_THAT(WriteMeshFile(path, {mesh, {}}), testing::IsOk());
     PT_ASSERT_OK_AND_ASSIGN(const AttributedMesh read, ReadMeshFile(path));
@@ -52,7 +52,7 @@ TEST(MeshFile, ErrorsNameTheFile) {
               StatusIs(absl::StatusCode::kResourceExhausted));
   std::filesystem::remove(path);
   EXPECT_THAT(WriteMeshFile(TempPath("x.fbx"), {testing::Icosphere(0), {}}),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(".obj, .ply or .drc")));
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(".obj, .ply, .drc, .glb or .gltf")));
 }
 
 TEST(MeshFile, FailedWriteLeavesNoFile) {
