@@ -111,9 +111,10 @@ void FillWeights(const pipeline::AttributeValues& W, const std::vector<std::stri
   }
 }
 
-void FillKeypoints(const pipeline::Keypoints& K, const std::vector<std::string>& names,
+void FillKeypoints(const pipeline::Keypoints& K, const pipeline::PoseTransferRunner& runner,
                    v1::Keypoints& out) {
-  for (const std::string& name : names) out.add_joint_names(name);
+  for (const std::string& name : runner.joint_names()) out.add_joint_names(name);
+  for (int parent : runner.joint_parents()) out.add_parents(parent);
   for (int64_t j = 0; j < K.rows(); ++j) {
     for (int c = 0; c < 3; ++c) out.add_positions(static_cast<float>(K(j, c)));
   }
@@ -181,10 +182,10 @@ absl::Status FillTransfer(const pipeline::Mesh& source, const pipeline::RunnerRe
   PT_ASSIGN_OR_RETURN(*out.mutable_deformed_draco(), EncodeResult(source, r.V, serving.format));
   if (with_source) {
     FillWeights(r.weights, names, serving.format, *out.mutable_weights());
-    FillKeypoints(r.source_keypoints, names, *out.mutable_source_keypoints());
+    FillKeypoints(r.source_keypoints, *serving.model.runner, *out.mutable_source_keypoints());
   }
-  FillKeypoints(r.target_keypoints, names, *out.mutable_target_keypoints());
-  FillKeypoints(r.result_keypoints, names, *out.mutable_result_keypoints());
+  FillKeypoints(r.target_keypoints, *serving.model.runner, *out.mutable_target_keypoints());
+  FillKeypoints(r.result_keypoints, *serving.model.runner, *out.mutable_result_keypoints());
   FillRotations(r, names, *out.mutable_rotations());
   FillModel(serving.model, *out.mutable_model());
   return absl::OkStatus();
@@ -312,7 +313,7 @@ absl::Status RequestHandler::Analyze(const v1::AnalyzeRequest& request,
   PT_RETURN_IF_ERROR(call.check());
   PT_ASSIGN_OR_RETURN(const auto a, AnalyzeMesh(model, request.mesh(), mesh, "mesh", cache_,
                                                 metrics_, /*use_cache=*/true, timings));
-  FillKeypoints(a->keypoints, names, *response.mutable_keypoints());
+  FillKeypoints(a->keypoints, *model.runner, *response.mutable_keypoints());
   FillWeights(a->weights, names, format, *response.mutable_weights());
   FillModel(model, *response.mutable_model());
   timings.set_total_ms(MillisSince(start));

@@ -116,6 +116,7 @@ struct PoseTransferRunner::State {
   LoadedModel model;
   RunnerOptions options;
   std::vector<std::string> joint_names;
+  std::vector<int> joint_parents;
 };
 
 PoseTransferRunner::PoseTransferRunner(std::unique_ptr<State> state) : state_(std::move(state)) {}
@@ -124,6 +125,9 @@ PoseTransferRunner::~PoseTransferRunner() = default;
 const std::string& PoseTransferRunner::tree() const { return state_->model.tree; }
 const std::vector<std::string>& PoseTransferRunner::joint_names() const {
   return state_->joint_names;
+}
+const std::vector<int>& PoseTransferRunner::joint_parents() const {
+  return state_->joint_parents;
 }
 const std::string& PoseTransferRunner::manifest_json() const {
   return state_->model.manifest_json;
@@ -135,6 +139,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   state->options = options;
   PT_ASSIGN_OR_RETURN(state->model, LoadModelVersion(directory));
   state->joint_names = state->model.net->tree().joint_names();
+  state->joint_parents = state->model.net->tree().parents();
   at::set_num_threads(options.threads > 0
                           ? options.threads
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));

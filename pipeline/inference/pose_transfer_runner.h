@@ -78,6 +78,8 @@ class PoseTransferRunner {
   /// The skeleton's name (e.g. "humanoid-24") and joint names in column order.
   const std::string& tree() const;
   const std::vector<std::string>& joint_names() const;
+  /// Parent of each joint (index into joint_names), -1 for the root.
+  const std::vector<int>& joint_parents() const;
   const std::string& manifest_json() const;
 
  private:

@@ -171,6 +171,35 @@ TEST_F(ServerTest, TransferKeepsSourceVertexOrderAndFaces) {
   EXPECT_GT(response.timings().total_ms(), 0);
 }
 
+// What a BVH exporter relies on: G_p turns each source bone p -> j into the result's bone,
+// and L_j = G_parent^T G_j.
+TEST_F(ServerTest, RotationsPoseTheSourceSkeletonIntoTheResult) {
+  Start();
+  v1::TransferResponse response;
+  ASSERT_TRUE(Call(Request(Body(2), Body(3)), &response).ok());
+  const v1::Keypoints& src = response.source_keypoints();
+  const v1::Keypoints& out = response.result_keypoints();
+  ASSERT_EQ(src.parents_size(), 24);
+  EXPECT_EQ(src.parents(0), -1);
+  const auto point = [](const v1::Keypoints& k, int j) {
+    return Eigen::Vector3f(k.positions(3 * j), k.positions(3 * j + 1), k.positions(3 * j + 2));
+  };
+  const auto rotation = [](const google::protobuf::RepeatedField<float>& r, int j) {
+    return Eigen::Matrix<float, 3, 3, Eigen::RowMajor>(r.data() + 9 * j);
+  };
+  for (int j = 1; j < 24; ++j) {
+    const int p = src.parents(j);
+    ASSERT_GE(p, 0);
+    ASSERT_LT(p, j);
+    const Eigen::Vector3f bone = point(src, j) - point(src, p);
+    const Eigen::Vector3f posed = point(out, j) - point(out, p);
+    const Eigen::Matrix3f G_p = rotation(response.rotations().global(), p);
+    EXPECT_LT((G_p * bone - posed).norm(), 1e-3f * bone.norm() + 1e-5f) << "joint " << j;
+    const Eigen::Matrix3f L_j = G_p.transpose() * rotation(response.rotations().global(), j);
+    EXPECT_TRUE(L_j.isApprox(rotation(response.rotations().local(), j), 1e-4f)) << "joint " << j;
+  }
+}
+
 TEST_F(ServerTest, DenseWeightsAndRepeatedSourcesHitTheCache) {
   Start();
   v1::TransferRequest request = Request(Body(2), Body(2));
