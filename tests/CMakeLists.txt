@@ -69,17 +69,32 @@ if(POSETRANSFER_WITH_TORCH)
     LIBS posetransfer_server posetransfer_codec posetransfer_testing_models PkgConfig::HTTPLIB)
   # An independent client (Node.js grpc-js + Google's draco3d) against the server
   # binary serving the shipped models.
+  posetransfer_add_test(client_test LABEL torch
+    SOURCES
+      client/bvh_writer_test.cc
+      client/pose_sources_test.cc
+      client/progress_bar_test.cc
+      client/response_conversion_test.cc
+      client/weights_file_test.cc
+    LIBS posetransfer_client)
+  # npm packages of the independent Node.js clients, installed once for the tests below.
+  add_test(NAME node_packages
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/node/install_packages.sh ${CMAKE_BINARY_DIR}/node)
+  set_tests_properties(node_packages PROPERTIES LABELS "torch;interop" TIMEOUT 600
+    FIXTURES_SETUP node_packages)
   add_test(NAME node_interop
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/node/run_interop_test.sh
             $<TARGET_FILE:posetransfer-server> ${PROJECT_SOURCE_DIR}/models
             ${CMAKE_BINARY_DIR}/node)
-  set_tests_properties(node_interop PROPERTIES LABELS "torch;interop" TIMEOUT 600)
+  set_tests_properties(node_interop PROPERTIES LABELS "torch;interop" TIMEOUT 600
+    FIXTURES_REQUIRED node_packages)
   # The CLI end to end against the server binary on the shipped models.
   add_test(NAME cli_end_to_end
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/client/cli_test.sh $<TARGET_FILE_DIR:posetransfer>
             ${PROJECT_SOURCE_DIR}/models ${PROJECT_SOURCE_DIR}/samples
-            ${CMAKE_BINARY_DIR}/cli_test)
-  set_tests_properties(cli_end_to_end PROPERTIES LABELS "torch;interop" TIMEOUT 600)
+            ${CMAKE_BINARY_DIR}/cli_test ${CMAKE_BINARY_DIR}/node/node_modules)
+  set_tests_properties(cli_end_to_end PROPERTIES LABELS "torch;interop" TIMEOUT 600
+    FIXTURES_REQUIRED node_packages)
   posetransfer_add_test(model_test LABEL torch
     SOURCES pipeline/model/model_test.cc
     LIBS posetransfer_train posetransfer_model posetransfer_inference posetransfer_synth

@@ -1,9 +1,13 @@
-// posetransfer-meshtool: converts meshes between OBJ, PLY and Draco.
+// posetransfer-meshtool: converts meshes between OBJ, PLY, Draco and glTF, and compares
+// two meshes vertex by vertex.
 //
 //   posetransfer-meshtool convert IN OUT [--method sequential|edgebreaker]
 //                                        [--position_bits N] [--up +y|+z|...]
+//   posetransfer-meshtool compare A B [--tolerance T]
 //
-// Exit codes: 0 ok, 2 usage, 3 unreadable or invalid input, 4 failed output.
+// Exit codes: 0 ok (compare: within tolerance), 1 compare: the meshes differ, 2 usage,
+// 3 unreadable or invalid input, 4 failed output.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -25,8 +29,12 @@ int Usage() {
                "usage:\n"
                "  posetransfer-meshtool convert IN OUT [--method sequential|edgebreaker]\n"
                "                                       [--position_bits N] [--up AXIS]\n"
-               "      IN/OUT: .obj, .ply or .drc. --up converts a file whose up axis is\n"
-               "      AXIS (+z, -y, ...) to +Y up.\n");
+               "      IN/OUT: .obj, .ply, .drc, .glb or .gltf. --up converts a file whose up\n"
+               "      axis is AXIS (+z, -y, ...) to +Y up.\n"
+               "  posetransfer-meshtool compare A B [--tolerance T]\n"
+               "      the largest distance between vertex i of A and vertex i of B, over A's\n"
+               "      bounding-box diagonal; exit 1 when the vertex counts differ or it is\n"
+               "      above T (default 1e-6).\n");
   return kUsage;
 }
 
@@ -73,10 +81,39 @@ int Convert(const std::vector<std::string>& args) {
   return 0;
 }
 
+int Compare(const std::vector<std::string>& args) {
+  double tolerance = 1e-6;
+  if (args.size() != 2 && !(args.size() == 4 && args[2] == "--tolerance" &&
+                            absl::SimpleAtod(args[3], &tolerance))) {
+    return Usage();
+  }
+  absl::StatusOr<AttributedMesh> a = pipeline::ReadMeshFile(args[0]);
+  absl::StatusOr<AttributedMesh> b = pipeline::ReadMeshFile(args[1]);
+  for (const auto* m : {&a, &b}) {
+    if (!m->ok()) {
+      std::fprintf(stderr, "%s\n", m->status().ToString().c_str());
+      return kInput;
+    }
+  }
+  if (a->mesh.num_vertices() != b->mesh.num_vertices()) {
+    std::printf("%s has %lld vertices, %s has %lld\n", args[0].c_str(),
+                static_cast<long long>(a->mesh.num_vertices()), args[1].c_str(),
+                static_cast<long long>(b->mesh.num_vertices()));
+    return 1;
+  }
+  const double diagonal =
+      (a->mesh.V.colwise().maxCoeff() - a->mesh.V.colwise().minCoeff()).cast<double>().norm();
+  const double largest = (a->mesh.V - b->mesh.V).rowwise().norm().maxCoeff();
+  const double relative = largest / std::max(diagonal, 1e-30);
+  std::printf("largest vertex distance %.6g (%.3g of the bounding-box diagonal)\n", largest, relative);
+  return relative <= tolerance ? 0 : 1;
+}
+
 int Run(const std::vector<std::string>& args) {
   if (args.empty() || args[0] == "--help" || args[0] == "-h") return Usage();
   const std::vector<std::string> rest(args.begin() + 1, args.end());
   if (args[0] == "convert") return Convert(rest);
+  if (args[0] == "compare") return Compare(rest);
   return Usage();
 }
 

@@ -1,51 +1,118 @@
 #!/usr/bin/env bash
-# The posetransfer CLI against a real posetransfer-server subprocess: a transfer with
-# weights and preview, the documented exit codes, and vertex order kept for a shuffled
-# input. Usage: cli_test.sh BIN_DIR MODEL_ROOT SAMPLES_DIR WORK_DIR
+# The posetransfer CLI against a real posetransfer-server subprocess on the shipped models:
+# every command, every format in and out with the vertex order kept, rigged GLBs checked
+# by an independent reader (glTF-Transform), motion from files, folders and a glTF
+# animation with BVH, and the documented exit codes.
+# Usage: cli_test.sh BIN_DIR MODEL_ROOT SAMPLES_DIR WORK_DIR NODE_MODULES
 set -euo pipefail
-bin=$1 models=$2 samples=$3 work=$4
+bin=$1 models=$2 samples=$3 work=$4 node_modules=$5
+here=$(cd "$(dirname "$0")" && pwd)
 rm -rf "$work" && mkdir -p "$work"
-source "$(dirname "$0")/../testing/start_server.sh"
+source "$here/../testing/start_server.sh"
 start_server "$bin/posetransfer-server" "$work/server.log" --model_root "$models" \
   --default_model humanoid --worker_threads 1
 port=$server_port
 cli() { "$bin/posetransfer" --server "127.0.0.1:$port" "$@"; }
+meshtool() { "$bin/posetransfer-meshtool" "$@"; }
+gltf_check() { NODE_PATH="$node_modules" node "$here/../node/gltf_check.js" "$@"; }
 expect_code() {  # CODE COMMAND...
   local want=$1; shift
   set +e; "$@" > "$work/out.txt" 2> "$work/err.txt"; local got=$?; set -e
   if [[ $got != "$want" ]]; then
-    echo "FAIL: '$*' exited $got, expected $want" >&2; cat "$work/err.txt" >&2; exit 1
+    echo "FAIL: '$*' exited $got, expected $want" >&2; cat "$work/out.txt" "$work/err.txt" >&2; exit 1
   fi
 }
+same_vertices() {  # A B: vertex i of A is vertex i of B (within float / quantisation error)
+  expect_code 0 meshtool compare "$1" "$2" --tolerance 2e-3
+}
 for _ in $(seq 1 600); do cli health --deadline 1 > /dev/null 2>&1 && break; sleep 0.2; done
+src=$samples/humanoid_src.obj tgt=$samples/humanoid_tgt.obj
+src_vertices=$(grep -c '^v ' "$src") tgt_vertices=$(grep -c '^v ' "$tgt")
+
+# models, health, help.
 expect_code 0 cli health
 expect_code 0 cli models
 grep -q "humanoid/1.*AVAILABLE" "$work/out.txt"
+for command in transfer motion analyze models health; do
+  expect_code 0 cli "$command" --help
+  grep -q "usage: posetransfer $command" "$work/out.txt"
+done
 
-# A transfer: OBJ in, PLY out (vertex count and order of the input file), weights, preview.
-expect_code 0 cli transfer "$samples/humanoid_src.obj" "$samples/humanoid_tgt.obj" \
-  -o "$work/result.ply" --weights "$work/w.csv" --preview "$work/p.png"
+# transfer: OBJ in, every format out, each the reference's vertex order; weights as CSV
+# and NPY; the preview PNG.
+expect_code 0 cli transfer "$src" "$tgt" -o "$work/ref.obj" --weights "$work/w.csv" \
+  --preview "$work/p.png"
 [[ -s $work/p.png ]]
-src_vertices=$(grep -c '^v ' "$samples/humanoid_src.obj")
 [[ $(grep -c . "$work/w.csv") == $((src_vertices + 1)) ]]
-grep -q "element vertex $src_vertices" "$work/result.ply"
+expect_code 0 cli transfer "$src" "$tgt" -o "$work/out.ply" --weights "$work/w.npy"
+[[ $(head -c 6 "$work/w.npy" | tail -c 5) == NUMPY ]]
+grep -aq "'shape': ($src_vertices, 24)" "$work/w.npy"
+for ext in ply drc glb gltf; do
+  [[ -f $work/out.$ext ]] || expect_code 0 cli transfer "$src" "$tgt" -o "$work/out.$ext"
+  same_vertices "$work/ref.obj" "$work/out.$ext"
+done
 
-# The same transfer from a DRC and into OBJ gives the same vertex count.
-"$bin/posetransfer-meshtool" convert "$samples/humanoid_src.obj" "$work/src.drc" \
-  --method edgebreaker --position_bits 16 > /dev/null
-expect_code 0 cli transfer "$work/src.drc" "$samples/humanoid_tgt.obj" -o "$work/result.obj"
-[[ $(grep -c '^v ' "$work/result.obj") == "$src_vertices" ]]
+# Every format in: the source converted (DRC through edgebreaker, which reorders inside
+# the bitstream) gives the reference's result, vertex for vertex.
+for ext in ply drc glb gltf; do
+  meshtool convert "$src" "$work/src.$ext" --method edgebreaker > /dev/null
+  expect_code 0 cli transfer "$work/src.$ext" "$tgt" -o "$work/from_$ext.obj"
+  same_vertices "$work/ref.obj" "$work/from_$ext.obj"
+done
+
+# A new GLB result carries the predicted rig; the independent reader loads its skin.
+gltf_check inspect "$work/out.glb" --vertices "$src_vertices" --joints 24
+
+# analyze: an automatic rig, loaded with its skin by the independent reader.
+expect_code 0 cli analyze "$tgt" -o "$work/rig.glb" --weights "$work/rig.csv"
+gltf_check inspect "$work/rig.glb" --vertices "$tgt_vertices" --joints 24 > "$work/out.txt"
+grep -q '"skins":1' "$work/out.txt"
+# A rigged GLB source keeps its rig in a GLB result.
+expect_code 0 cli transfer "$work/rig.glb" "$src" -o "$work/kept.glb"
+gltf_check inspect "$work/kept.glb" --vertices "$tgt_vertices" --joints 24
+
+# motion: files and a folder, one frame per target in order, with BVH.
+mkdir -p "$work/poses"
+cp "$tgt" "$work/poses/b.obj"
+cp "$src" "$work/poses/a.obj"
+expect_code 0 cli motion "$src" "$tgt" "$work/poses" -o "$work/frames" --bvh "$work/m.bvh" --batch 2
+grep -q "3/3 frames" "$work/err.txt"   # the progress bar
+[[ $(ls "$work/frames" | wc -l) == 3 ]]
+same_vertices "$work/ref.obj" "$work/frames/frame_0000.obj"
+same_vertices "$work/ref.obj" "$work/frames/frame_0002.obj"   # poses/b.obj is the target
+grep -q "^Frames: 3$" "$work/m.bvh"
+[[ $(grep -c "JOINT\|ROOT" "$work/m.bvh") == 24 ]]
+# motion from a glTF animation written by the independent library: 1 s at 4 fps = 5 poses.
+gltf_check animate "$work/rig.glb" "$work/anim.glb" left_elbow
+gltf_check inspect "$work/anim.glb" --animations 1 > /dev/null
+expect_code 0 cli motion "$src" "$work/anim.glb" -o "$work/anim" --fps 4 --format glb \
+  --bvh "$work/anim.bvh"
+[[ $(ls "$work/anim" | wc -l) == 5 ]]
+grep -q "^Frames: 5$" "$work/anim.bvh"
+gltf_check inspect "$work/anim/frame_0002.glb" --vertices "$src_vertices" --joints 24 > /dev/null
+# The animation returns to its first pose at 1 s; halfway it differs.
+same_vertices "$work/anim/frame_0000.glb" "$work/anim/frame_0004.glb"
+expect_code 1 meshtool compare "$work/anim/frame_0000.glb" "$work/anim/frame_0002.glb" --tolerance 1e-3
 
 # Exit codes: 2 usage, 3 input file, 4 refused by the server, 5 unavailable.
-expect_code 2 cli transfer "$samples/humanoid_src.obj"
+expect_code 2 cli transfer "$src"
 expect_code 2 cli frobnicate
-expect_code 2 cli transfer "$samples/humanoid_src.obj" "$samples/humanoid_tgt.obj" -o "$work/x.fbx"
-expect_code 3 cli transfer "$work/missing.obj" "$samples/humanoid_tgt.obj" -o "$work/x.obj"
+expect_code 2 cli transfer "$src" "$tgt" -o "$work/x.fbx"
+expect_code 2 cli transfer "$src" "$tgt" -o "$work/x.obj" --weights "$work/w.txt"
+expect_code 2 cli analyze "$src" -o "$work/x.obj"
+expect_code 2 cli motion "$src" "$tgt" -o "$work/m2" --batch 0
+expect_code 2 cli transfer "$src" "$tgt" -o "$work/x.obj" --up sideways
+expect_code 3 cli transfer "$work/missing.obj" "$tgt" -o "$work/x.obj"
 printf 'not a mesh\n' > "$work/bad.obj"
-expect_code 3 cli transfer "$work/bad.obj" "$samples/humanoid_tgt.obj" -o "$work/x.obj"
-expect_code 4 cli transfer "$samples/humanoid_src.obj" "$samples/humanoid_tgt.obj" -o "$work/x.obj" \
-  --model dragon
+expect_code 3 cli transfer "$work/bad.obj" "$tgt" -o "$work/x.obj"
+grep -q "bad.obj" "$work/err.txt"
+printf 'glTF\x02\x00\x00\x00garbage' > "$work/bad.glb"
+expect_code 3 cli analyze "$work/bad.glb" -o "$work/x.glb"
+expect_code 3 cli motion "$src" "$work/no_such_folder" -o "$work/m3"
+expect_code 4 cli transfer "$src" "$tgt" -o "$work/x.obj" --model dragon
 grep -q "field model" "$work/err.txt"
+expect_code 4 cli analyze "$src" -o "$work/x.glb" --model humanoid --version 99
 expect_code 5 "$bin/posetransfer" --server 127.0.0.1:1 --deadline 2 models
 stop_server
+expect_code 5 cli health --deadline 2
 echo "cli_test: ok"

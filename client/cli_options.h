@@ -1,0 +1,36 @@
+// Everything the posetransfer commands take from the command line (cli_main.cc fills it).
+#ifndef POSETRANSFER_CLIENT_CLI_OPTIONS_H_
+#define POSETRANSFER_CLIENT_CLI_OPTIONS_H_
+
+#include <cstdint>
+#include <string>
+
+#include "pipeline/geometry/canonical_frame.h"
+
+namespace posetransfer::client {
+
+/// Exit codes of every command (documented in the README and --help).
+enum ExitCode { kOk = 0, kUsage = 2, kFile = 3, kRefused = 4, kUnavailable = 5 };
+
+struct CliOptions {
+  std::string server = "127.0.0.1:50051";  // host:port of posetransfer-server
+  double deadline_seconds = 120;           // per RPC
+  std::string model;                       // empty: the server's default model
+  int64_t version = 0;                     // 0: the newest available version
+  pipeline::UpAxis up = pipeline::UpAxis::kPlusY;  // up axis of every input mesh
+  bool keep_orientation = false;           // keep the source's global orientation
+  std::string out;                         // -o: output file (or folder for motion)
+  std::string weights;                     // optional .csv / .npy of skinning weights
+  std::string preview;                     // optional PNG: source | target | result
+  std::string bvh;                         // motion: optional BVH of the joint rotations
+  double fps = 30;                         // motion: frame rate of BVH and glTF sampling
+  int batch = 32;                          // motion: targets per TransferMotion call
+  std::string format;                      // motion: frame extension; empty = the source's
+};
+
+/// Prints "posetransfer: <message>" to stderr and returns `code`.
+int Fail(int code, const std::string& message);
+
+}  // namespace posetransfer::client
+
+#endif  // POSETRANSFER_CLIENT_CLI_OPTIONS_H_

@@ -1,0 +1,49 @@
+#include "client/input_mesh.h"
+
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "pipeline/codec/draco_codec.h"
+#include "pipeline/codec/mesh_file.h"
+
+namespace posetransfer::client {
+namespace {
+
+constexpr int64_t kMaxVertices = 2'000'000;
+
+absl::Status WithPath(const std::string& path, const absl::Status& s) {
+  if (absl::StartsWith(s.message(), path)) return s;
+  return absl::Status(s.code(), absl::StrCat(path, ": ", s.message()));
+}
+
+}  // namespace
+
+absl::StatusOr<InputMesh> ReadInputMesh(const std::string& path) {
+  InputMesh in;
+  in.path = path;
+  pipeline::MeshLimits limits;
+  limits.max_vertices = kMaxVertices;
+  limits.max_faces = 2 * kMaxVertices;
+  if (pipeline::IsGltfPath(path)) {
+    absl::StatusOr<pipeline::GltfScene> scene = pipeline::GltfScene::Read(path, limits);
+    if (!scene.ok()) return WithPath(path, scene.status());
+    in.mesh = scene->mesh();
+    in.scene = *std::move(scene);
+    return in;
+  }
+  pipeline::DracoDecodeOptions options;
+  options.limits = limits;
+  absl::StatusOr<pipeline::AttributedMesh> m = pipeline::ReadMeshFile(path, options);
+  if (!m.ok()) return WithPath(path, m.status());
+  in.mesh = std::move(m->mesh);
+  return in;
+}
+
+absl::Status FillUpload(const pipeline::Mesh& mesh, pipeline::UpAxis up, v1::Mesh& out) {
+  absl::StatusOr<std::string> bytes = pipeline::EncodeDraco(mesh, {});
+  if (!bytes.ok()) return bytes.status();
+  out.set_draco(*std::move(bytes));
+  out.set_up_axis(static_cast<v1::UpAxis>(static_cast<int>(up) + 1));  // same order, 1-based
+  return absl::OkStatus();
+}
+
+}  // namespace posetransfer::client

@@ -1,0 +1,33 @@
+// Mesh files as the CLI reads and uploads them: any supported format, in the file's own
+// vertex order, and for glTF the whole scene so results can keep its rig and materials.
+#ifndef POSETRANSFER_CLIENT_INPUT_MESH_H_
+#define POSETRANSFER_CLIENT_INPUT_MESH_H_
+
+#include <optional>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "pipeline/codec/gltf_scene.h"
+#include "pipeline/geometry/canonical_frame.h"
+#include "pipeline/geometry/mesh.h"
+#include "posetransfer/v1/posetransfer.pb.h"
+
+namespace posetransfer::client {
+
+struct InputMesh {
+  std::string path;
+  pipeline::Mesh mesh;                       // the file's vertex order, frame and units
+  std::optional<pipeline::GltfScene> scene;  // .glb / .gltf inputs only
+};
+
+/// Reads OBJ / PLY / DRC / GLB / glTF (up to 2,000,000 vertices). Messages start with the
+/// path; NotFound when it cannot be opened, InvalidArgument when it is not a usable mesh.
+absl::StatusOr<InputMesh> ReadInputMesh(const std::string& path);
+
+/// Encodes `mesh` for the wire as sequential Draco, which keeps its vertex order, so the
+/// server's per-vertex answers line up with the user's file.
+absl::Status FillUpload(const pipeline::Mesh& mesh, pipeline::UpAxis up, v1::Mesh& out);
+
+}  // namespace posetransfer::client
+
+#endif  // POSETRANSFER_CLIENT_INPUT_MESH_H_

@@ -1,0 +1,63 @@
+#include "client/response_conversion.h"
+
+#include "absl/strings/str_cat.h"
+
+namespace posetransfer::client {
+
+absl::StatusOr<pipeline::AttributeValues> DenseWeights(const v1::SkinningWeights& w) {
+  const int64_t nv = w.num_vertices(), k = w.joint_names_size();
+  if (w.dense_size() > 0) {
+    if (w.dense_size() != nv * k) return absl::InvalidArgumentError("dense weights do not match V x K");
+    return pipeline::AttributeValues(Eigen::Map<const pipeline::AttributeValues>(w.dense().data(), nv, k));
+  }
+  const int64_t top = w.top_k();
+  if (top <= 0 || w.joints_size() != nv * top || w.weights_size() != nv * top) {
+    return absl::InvalidArgumentError("sparse weights do not match V x top_k");
+  }
+  pipeline::AttributeValues W = pipeline::AttributeValues::Zero(nv, k);
+  for (int64_t v = 0; v < nv; ++v) {
+    for (int64_t t = 0; t < top; ++t) {
+      const uint32_t j = w.joints(static_cast<int>(v * top + t));
+      if (j >= k) return absl::InvalidArgumentError(absl::StrCat("weights name joint ", j, " of ", k));
+      W(v, j) += w.weights(static_cast<int>(v * top + t));
+    }
+  }
+  return W;
+}
+
+absl::StatusOr<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> KeypointPositions(
+    const v1::Keypoints& k) {
+  if (k.positions_size() != 3 * k.joint_names_size()) {
+    return absl::InvalidArgumentError("keypoints do not have 3 floats per joint");
+  }
+  return Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>>(
+             k.positions().data(), k.joint_names_size(), 3)
+      .cast<double>();
+}
+
+std::vector<Eigen::Matrix3d> RotationMatrices(const google::protobuf::RepeatedField<float>& r) {
+  std::vector<Eigen::Matrix3d> out(r.size() / 9);
+  for (size_t j = 0; j < out.size(); ++j) {
+    out[j] = Eigen::Map<const Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(r.data() + 9 * j).cast<double>();
+  }
+  return out;
+}
+
+absl::StatusOr<pipeline::GltfRig> RigFromResponse(const v1::Keypoints& keypoints,
+                                                  const v1::SkinningWeights& weights) {
+  pipeline::GltfRig rig;
+  rig.joint_names.assign(keypoints.joint_names().begin(), keypoints.joint_names().end());
+  rig.parents.assign(keypoints.parents().begin(), keypoints.parents().end());
+  absl::StatusOr<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> joints = KeypointPositions(keypoints);
+  if (!joints.ok()) return joints.status();
+  rig.joints = joints->cast<float>();
+  absl::StatusOr<pipeline::AttributeValues> W = DenseWeights(weights);
+  if (!W.ok()) return W.status();
+  rig.weights = *std::move(W);
+  if (rig.parents.size() != rig.joint_names.size() || rig.weights.cols() != rig.joints.rows()) {
+    return absl::InvalidArgumentError("the server's skeleton and weights do not match");
+  }
+  return rig;
+}
+
+}  // namespace posetransfer::client

@@ -1,0 +1,33 @@
+// Server answers (posetransfer.v1 messages) as the matrices the CLI writes to files.
+#ifndef POSETRANSFER_CLIENT_RESPONSE_CONVERSION_H_
+#define POSETRANSFER_CLIENT_RESPONSE_CONVERSION_H_
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "pipeline/codec/gltf_scene.h"
+#include "pipeline/codec/vertex_attribute.h"
+#include "posetransfer/v1/posetransfer.pb.h"
+
+namespace posetransfer::client {
+
+/// #V by K weights from either wire format (dense, or sparse top-k with zeros elsewhere).
+/// InvalidArgument when the message's sizes or joint indices are inconsistent.
+absl::StatusOr<pipeline::AttributeValues> DenseWeights(const v1::SkinningWeights& w);
+
+/// K by 3 joint positions; InvalidArgument unless there are 3 floats per joint name.
+absl::StatusOr<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> KeypointPositions(
+    const v1::Keypoints& k);
+
+/// The K 3 x 3 row-major rotations of one JointRotations field (`local` or `global`).
+std::vector<Eigen::Matrix3d> RotationMatrices(const google::protobuf::RepeatedField<float>& r);
+
+/// A rig from the server's keypoints (with parents) and weights of one mesh.
+absl::StatusOr<pipeline::GltfRig> RigFromResponse(const v1::Keypoints& keypoints,
+                                                  const v1::SkinningWeights& weights);
+
+}  // namespace posetransfer::client
+
+#endif  // POSETRANSFER_CLIENT_RESPONSE_CONVERSION_H_

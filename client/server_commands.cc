@@ -1,0 +1,42 @@
+#include <cstdio>
+
+#include "client/commands.h"
+#include "client/server_connection.h"
+
+namespace posetransfer::client {
+
+int RunModels(const CliOptions& o, const std::vector<std::string>& args) {
+  if (!args.empty()) return Fail(kUsage, "usage: posetransfer models (see --help)");
+  ServerConnection server(o);
+  v1::ListModelsResponse response;
+  grpc::ClientContext context;
+  server.SetDeadline(context);
+  if (const grpc::Status s = server.pose_transfer().ListModels(&context, {}, &response); !s.ok()) {
+    return server.Fail(s);
+  }
+  for (const v1::ModelStatus& m : response.models()) {
+    for (const v1::VersionStatus& v : m.versions()) {
+      std::printf("%s/%lld\t%s\t%s\t%s%s\n", m.name().c_str(), static_cast<long long>(v.version()),
+                  v1::VersionStatus::State_Name(v.state()).c_str(), v.skeleton().c_str(),
+                  v.metrics_json().c_str(), v.reason().empty() ? "" : ("\t" + v.reason()).c_str());
+    }
+  }
+  return kOk;
+}
+
+int RunHealth(const CliOptions& o, const std::vector<std::string>& args) {
+  if (!args.empty()) return Fail(kUsage, "usage: posetransfer health [--model NAME] (see --help)");
+  ServerConnection server(o);
+  grpc::health::v1::HealthCheckRequest request;
+  request.set_service(o.model);
+  grpc::health::v1::HealthCheckResponse response;
+  grpc::ClientContext context;
+  server.SetDeadline(context);
+  if (const grpc::Status s = server.health().Check(&context, request, &response); !s.ok()) {
+    return server.Fail(s);
+  }
+  std::printf("%s\n", grpc::health::v1::HealthCheckResponse::ServingStatus_Name(response.status()).c_str());
+  return response.status() == grpc::health::v1::HealthCheckResponse::SERVING ? kOk : kUnavailable;
+}
+
+}  // namespace posetransfer::client
