@@ -37,6 +37,7 @@ void ProgressBar::Update(int done) {
   const int decile = total_ > 0 ? 10 * done / total_ : 10;
   if (decile != last_decile_) {
     last_decile_ = decile;
+    printed_ = done;
     std::fprintf(out_, "%s\n", FormatProgress(done, total_, elapsed).c_str());
   }
 }
@@ -45,7 +46,7 @@ void ProgressBar::Finish() {
   if (terminal_) {
     Update(done_);
     std::fprintf(out_, "\n");
-  } else if (last_decile_ != 10) {
+  } else if (printed_ != done_) {
     last_decile_ = -1;
     Update(done_);
   }

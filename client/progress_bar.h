@@ -28,6 +28,7 @@ class ProgressBar {
   const std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
   int done_ = 0;
   int last_decile_ = -1;
+  int printed_ = -1;  // `done` of the last line printed
 };
 
 }  // namespace posetransfer::client
