@@ -21,7 +21,9 @@ int RunAnalyze(const CliOptions& o, const std::vector<std::string>& args) {
   absl::StatusOr<InputMesh> mesh = ReadInputMesh(args[0]);
   if (!mesh.ok()) return Fail(kFile, std::string(mesh.status().message()));
 
-  ServerConnection server(o);
+  absl::StatusOr<std::unique_ptr<ServerConnection>> connection = ServerConnection::Create(o);
+  if (!connection.ok()) return FailSetup(connection.status());
+  ServerConnection& server = **connection;
   v1::AnalyzeRequest request;
   server.FillModel(*request.mutable_model());
   if (absl::Status s = FillUpload(mesh->mesh, o.up, *request.mutable_mesh()); !s.ok()) {
@@ -30,7 +32,7 @@ int RunAnalyze(const CliOptions& o, const std::vector<std::string>& args) {
   request.mutable_output()->set_weights_format(v1::WEIGHTS_FORMAT_DENSE);
   v1::AnalyzeResponse response;
   grpc::ClientContext context;
-  server.SetDeadline(context);
+  server.Prepare(context);
   if (const grpc::Status s = server.pose_transfer().Analyze(&context, request, &response); !s.ok()) {
     return server.Fail(s);
   }

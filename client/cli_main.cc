@@ -3,6 +3,7 @@
 // Exit codes: 0 ok, 2 usage, 3 input/output file, 4 the server refused the request,
 // 5 the server is unavailable (unreachable, draining, deadline).
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -12,7 +13,9 @@
 #include "absl/flags/reflection.h"
 #include "absl/flags/usage.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/strip.h"
 #include "client/cli_options.h"
+#include "pipeline/common/file_io.h"
 #include "client/commands.h"
 
 ABSL_FLAG(std::string, server, "127.0.0.1:50051", "posetransfer-server address (host:port)");
@@ -28,6 +31,11 @@ ABSL_FLAG(std::string, bvh, "", "motion: also write the transferred joint rotati
 ABSL_FLAG(double, fps, 30, "motion: frames per second of glTF animations and of the BVH");
 ABSL_FLAG(int32_t, batch, 32, "motion: target poses per server call (1-256)");
 ABSL_FLAG(std::string, format, "", "motion: extension of the frames (obj, glb, ...); empty: the source's");
+ABSL_FLAG(std::string, tls_ca, "", "PEM CA of the server's certificate: connect with TLS");
+ABSL_FLAG(std::string, tls_cert, "", "PEM client certificate, for servers that require one");
+ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert");
+ABSL_FLAG(std::string, token_file, "",
+          "file holding the bearer token ($POSETRANSFER_TOKEN, when set, is used instead)");
 
 namespace posetransfer::client {
 
@@ -54,27 +62,28 @@ const std::vector<Command>& Commands() {
        "Inputs and OUT: .obj .ply .drc .glb .gltf. OUT keeps SOURCE's vertex order. A glTF OUT of\n"
        "a glTF SOURCE keeps its rig, materials and UVs; of any other SOURCE it carries the\n"
        "predicted skeleton and weights as a skin.",
-       {"o", "weights", "preview", "model", "version", "up", "keep_orientation", "server", "deadline"}},
+       {"o", "weights", "preview", "model", "version", "up", "keep_orientation", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"motion", RunMotion, "motion SOURCE TARGET... -o OUT_DIR", "one frame per target pose (+ BVH)",
        "Writes OUT_DIR/frame_NNNN.EXT, SOURCE in the pose of each target, with a progress bar.\n"
        "A TARGET is a mesh file, a folder of mesh files (sorted by name), or a glTF file with an\n"
        "animation (sampled at --fps). The source is analysed once on the server.",
        {"o", "format", "bvh", "fps", "batch", "model", "version", "up", "keep_orientation", "server",
-        "deadline"}},
+        "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"analyze", RunAnalyze, "analyze MESH -o OUT.glb", "an automatic rig (glTF skin)",
        "Writes MESH with its predicted skeleton and skinning weights as a glTF skin\n"
        "(JOINTS_0 / WEIGHTS_0): an automatic rig.",
-       {"o", "weights", "model", "version", "up", "server", "deadline"}},
+       {"o", "weights", "model", "version", "up", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"models", RunModels, "models", "the server's models and their states", "Lists every model version on the server and its state.",
-       {"server", "deadline"}},
+       {"server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"health", RunHealth, "health [--model NAME]", "is the server (or a model) serving",
        "Prints SERVING (exit 0) or the server's state (exit 5); with --model, for that model.",
-       {"model", "server", "deadline"}},
+       {"model", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
   };
   return *commands;
 }
 
 constexpr const char* kExitCodes =
+    "The bearer token for servers that require one comes from $POSETRANSFER_TOKEN or --token_file.\n"
     "Exit codes: 0 ok, 2 usage, 3 input or output file, 4 refused by the server,\n"
     "5 server unavailable (unreachable, draining, deadline exceeded).\n";
 
@@ -103,8 +112,24 @@ const Command* FindCommand(const std::string& name) {
   return nullptr;
 }
 
-CliOptions OptionsFromFlags(pipeline::UpAxis up) {
+// The bearer token: $POSETRANSFER_TOKEN, else the first line of --token_file.
+absl::StatusOr<std::string> Token() {
+  if (const char* env = std::getenv("POSETRANSFER_TOKEN"); env != nullptr && *env != '\0') {
+    return std::string(absl::StripAsciiWhitespace(env));
+  }
+  const std::string path = absl::GetFlag(FLAGS_token_file);
+  if (path.empty()) return std::string();
+  absl::StatusOr<std::string> text = pipeline::ReadFileBytes(path, 1 << 16);
+  if (!text.ok()) return absl::Status(text.status().code(), absl::StrCat("--token_file: ", text.status().message()));
+  return std::string(absl::StripAsciiWhitespace(absl::string_view(*text).substr(0, text->find('\n'))));
+}
+
+CliOptions OptionsFromFlags(pipeline::UpAxis up, std::string token) {
   CliOptions o;
+  o.token = std::move(token);
+  o.tls_ca = absl::GetFlag(FLAGS_tls_ca);
+  o.tls_cert = absl::GetFlag(FLAGS_tls_cert);
+  o.tls_key = absl::GetFlag(FLAGS_tls_key);
   o.server = absl::GetFlag(FLAGS_server);
   o.deadline_seconds = absl::GetFlag(FLAGS_deadline);
   o.out = absl::GetFlag(FLAGS_o);
@@ -155,7 +180,9 @@ int Main(int argc, char** argv) {
   args.erase(args.begin());
   absl::StatusOr<pipeline::UpAxis> up = pipeline::ParseUpAxis(absl::GetFlag(FLAGS_up));
   if (!up.ok()) return Fail(kUsage, absl::StrCat("--up: ", up.status().message()));
-  return command->run(OptionsFromFlags(*up), args);
+  absl::StatusOr<std::string> token = Token();
+  if (!token.ok()) return Fail(kFile, std::string(token.status().message()));
+  return command->run(OptionsFromFlags(*up, *std::move(token)), args);
 }
 
 }  // namespace

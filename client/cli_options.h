@@ -26,6 +26,12 @@ struct CliOptions {
   double fps = 30;                         // motion: frame rate of BVH and glTF sampling
   int batch = 32;                          // motion: targets per TransferMotion call
   std::string format;                      // motion: frame extension; empty = the source's
+  // TLS: the CA that signed the server's certificate; a client certificate and key for
+  // servers that require one. All empty: plaintext.
+  std::string tls_ca, tls_cert, tls_key;
+  /// Bearer token sent with every call (from $POSETRANSFER_TOKEN or --token_file, never
+  /// a flag value that `ps` would show); empty: none.
+  std::string token;
 };
 
 /// Prints "posetransfer: <message>" to stderr and returns `code`.

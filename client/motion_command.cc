@@ -80,7 +80,9 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
   std::filesystem::create_directories(o.out, error);
   if (error) return Fail(kFile, absl::StrCat(o.out, ": ", error.message()));
 
-  ServerConnection server(o);
+  absl::StatusOr<std::unique_ptr<ServerConnection>> connection = ServerConnection::Create(o);
+  if (!connection.ok()) return FailSetup(connection.status());
+  ServerConnection& server = **connection;
   v1::TransferMotionRequest request;
   server.FillModel(*request.mutable_model());
   if (absl::Status s = FillUpload(source->mesh, o.up, *request.mutable_source()); !s.ok()) {
@@ -105,7 +107,7 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
       }
     }
     grpc::ClientContext context;
-    server.SetDeadline(context);
+    server.Prepare(context);
     std::unique_ptr<grpc::ClientReader<v1::TransferMotionFrame>> stream =
         server.pose_transfer().TransferMotion(&context, request);
     v1::TransferMotionFrame frame;

@@ -7,10 +7,12 @@ namespace posetransfer::client {
 
 int RunModels(const CliOptions& o, const std::vector<std::string>& args) {
   if (!args.empty()) return Fail(kUsage, "usage: posetransfer models (see --help)");
-  ServerConnection server(o);
+  absl::StatusOr<std::unique_ptr<ServerConnection>> connection = ServerConnection::Create(o);
+  if (!connection.ok()) return FailSetup(connection.status());
+  ServerConnection& server = **connection;
   v1::ListModelsResponse response;
   grpc::ClientContext context;
-  server.SetDeadline(context);
+  server.Prepare(context);
   if (const grpc::Status s = server.pose_transfer().ListModels(&context, {}, &response); !s.ok()) {
     return server.Fail(s);
   }
@@ -26,12 +28,14 @@ int RunModels(const CliOptions& o, const std::vector<std::string>& args) {
 
 int RunHealth(const CliOptions& o, const std::vector<std::string>& args) {
   if (!args.empty()) return Fail(kUsage, "usage: posetransfer health [--model NAME] (see --help)");
-  ServerConnection server(o);
+  absl::StatusOr<std::unique_ptr<ServerConnection>> connection = ServerConnection::Create(o);
+  if (!connection.ok()) return FailSetup(connection.status());
+  ServerConnection& server = **connection;
   grpc::health::v1::HealthCheckRequest request;
   request.set_service(o.model);
   grpc::health::v1::HealthCheckResponse response;
   grpc::ClientContext context;
-  server.SetDeadline(context);
+  server.Prepare(context);
   if (const grpc::Status s = server.health().Check(&context, request, &response); !s.ok()) {
     return server.Fail(s);
   }

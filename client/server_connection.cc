@@ -5,21 +5,62 @@
 #include "absl/strings/str_cat.h"
 #include "google/rpc/error_details.pb.h"
 #include "google/rpc/status.pb.h"
+#include "pipeline/common/file_io.h"
 
 namespace posetransfer::client {
 
-ServerConnection::ServerConnection(const CliOptions& options) : options_(options) {
+namespace {
+
+absl::StatusOr<std::string> ReadPem(const std::string& path, const char* flag) {
+  absl::StatusOr<std::string> pem = pipeline::ReadFileBytes(path, 1 << 20);
+  if (!pem.ok()) return absl::Status(pem.status().code(), absl::StrCat(flag, ": ", pem.status().message()));
+  return pem;
+}
+
+}  // namespace
+
+absl::StatusOr<std::unique_ptr<ServerConnection>> ServerConnection::Create(const CliOptions& options) {
+  if (options.tls_cert.empty() != options.tls_key.empty()) {
+    return absl::InvalidArgumentError("--tls_cert and --tls_key go together");
+  }
+  std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+  if (!options.tls_ca.empty() || !options.tls_cert.empty()) {
+    grpc::SslCredentialsOptions ssl;
+    if (!options.tls_ca.empty()) {
+      absl::StatusOr<std::string> ca = ReadPem(options.tls_ca, "--tls_ca");
+      if (!ca.ok()) return ca.status();
+      ssl.pem_root_certs = *ca;
+    }
+    if (!options.tls_cert.empty()) {
+      absl::StatusOr<std::string> cert = ReadPem(options.tls_cert, "--tls_cert");
+      if (!cert.ok()) return cert.status();
+      absl::StatusOr<std::string> key = ReadPem(options.tls_key, "--tls_key");
+      if (!key.ok()) return key.status();
+      ssl.pem_cert_chain = *cert;
+      ssl.pem_private_key = *key;
+    }
+    credentials = grpc::SslCredentials(ssl);
+  }
+  return std::unique_ptr<ServerConnection>(new ServerConnection(options, std::move(credentials)));
+}
+
+ServerConnection::ServerConnection(const CliOptions& options,
+                                   std::shared_ptr<grpc::ChannelCredentials> credentials)
+    : options_(options) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(256 << 20);
   args.SetMaxSendMessageSize(256 << 20);
-  channel_ = grpc::CreateCustomChannel(options.server, grpc::InsecureChannelCredentials(), args);
+  channel_ = grpc::CreateCustomChannel(options.server, std::move(credentials), args);
   pose_transfer_ = v1::PoseTransfer::NewStub(channel_);
   health_ = grpc::health::v1::Health::NewStub(channel_);
 }
 
-void ServerConnection::SetDeadline(grpc::ClientContext& context) const {
+void ServerConnection::Prepare(grpc::ClientContext& context) const {
   context.set_deadline(std::chrono::system_clock::now() +
                        std::chrono::milliseconds(static_cast<int64_t>(options_.deadline_seconds * 1e3)));
+  // Plain metadata rather than call credentials: gRPC sends those only over TLS, and a
+  // loopback server takes tokens over plaintext too.
+  if (!options_.token.empty()) context.AddMetadata("authorization", "Bearer " + options_.token);
 }
 
 int ServerConnection::Fail(const grpc::Status& s) const {
@@ -34,6 +75,11 @@ int ServerConnection::Fail(const grpc::Status& s) const {
   return client::Fail(unavailable ? kUnavailable : kRefused,
                       absl::StrCat("server at ", options_.server, ": ", s.error_message(), field,
                                    " (code ", s.error_code(), ")"));
+}
+
+int FailSetup(const absl::Status& status) {
+  return Fail(status.code() == absl::StatusCode::kInvalidArgument ? kUsage : kFile,
+              std::string(status.message()));
 }
 
 void ServerConnection::FillModel(v1::ModelSpec& spec) const {

@@ -7,6 +7,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include "absl/status/statusor.h"
 #include "client/cli_options.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "posetransfer/v1/posetransfer.grpc.pb.h"
@@ -15,13 +16,14 @@ namespace posetransfer::client {
 
 class ServerConnection {
  public:
-  explicit ServerConnection(const CliOptions& options);
+  /// NotFound / InvalidArgument when a TLS file cannot be read.
+  static absl::StatusOr<std::unique_ptr<ServerConnection>> Create(const CliOptions& options);
 
   v1::PoseTransfer::Stub& pose_transfer() { return *pose_transfer_; }
   grpc::health::v1::Health::Stub& health() { return *health_; }
 
-  /// Sets the options' deadline on a fresh context.
-  void SetDeadline(grpc::ClientContext& context) const;
+  /// Sets the options' deadline and the bearer token on a fresh context.
+  void Prepare(grpc::ClientContext& context) const;
 
   /// Prints the server's message (with the field its BadRequest details name) and returns
   /// kUnavailable for UNAVAILABLE / DEADLINE_EXCEEDED, kRefused for everything else.
@@ -31,11 +33,16 @@ class ServerConnection {
   void FillModel(v1::ModelSpec& spec) const;
 
  private:
+  ServerConnection(const CliOptions& options, std::shared_ptr<grpc::ChannelCredentials> credentials);
   const CliOptions& options_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::PoseTransfer::Stub> pose_transfer_;
   std::unique_ptr<grpc::health::v1::Health::Stub> health_;
 };
+
+/// Prints why a connection could not be set up: kUsage for inconsistent flags, kFile for
+/// unreadable TLS files.
+int FailSetup(const absl::Status& status);
 
 }  // namespace posetransfer::client
 

@@ -25,7 +25,9 @@ int RunTransfer(const CliOptions& o, const std::vector<std::string>& args) {
   absl::StatusOr<InputMesh> target = ReadInputMesh(args[1]);
   if (!target.ok()) return Fail(kFile, std::string(target.status().message()));
 
-  ServerConnection server(o);
+  absl::StatusOr<std::unique_ptr<ServerConnection>> connection = ServerConnection::Create(o);
+  if (!connection.ok()) return FailSetup(connection.status());
+  ServerConnection& server = **connection;
   v1::TransferRequest request;
   server.FillModel(*request.mutable_model());
   if (absl::Status s = FillUpload(source->mesh, o.up, *request.mutable_source()); !s.ok()) {
@@ -40,7 +42,7 @@ int RunTransfer(const CliOptions& o, const std::vector<std::string>& args) {
   }
   v1::TransferResponse response;
   grpc::ClientContext context;
-  server.SetDeadline(context);
+  server.Prepare(context);
   if (const grpc::Status s = server.pose_transfer().Transfer(&context, request, &response); !s.ok()) {
     return server.Fail(s);
   }

@@ -1,7 +1,16 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package posetransfer needs to build, test and run.
 # Idempotent: when everything is already present it prints nothing and exits 0.
+#   scripts/install-deps.sh                 build, test and run (what the README's commands use)
+#   scripts/install-deps.sh --no-test-tools leave out what only the tests need beyond the
+#                                           build (Node.js, podman); the container build uses it
 set -euo pipefail
+test_tools=1
+case "${1:-}" in
+  "") ;;
+  --no-test-tools) test_tools=0 ;;
+  *) echo "usage: scripts/install-deps.sh [--no-test-tools]" >&2; exit 2 ;;
+esac
 
 packages=(
   # toolchain
@@ -23,8 +32,13 @@ packages=(
 )
 # The independent Node.js gRPC client test (its npm packages install on first run) needs
 # node and npm: Debian's nodejs + npm, unless a node with its own npm is already there.
-if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
-  packages+=(nodejs npm)
+if ((test_tools)); then
+  if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+    packages+=(nodejs npm)
+  fi
+  # The container test (deploy/container-test.sh): podman without a Docker engine, a
+  # debootstrap base image.
+  packages+=(podman buildah runc debootstrap curl)
 fi
 
 missing=()

@@ -12,11 +12,12 @@ target_link_libraries(posetransfer_server_core
   PRIVATE posetransfer_common nlohmann_json::nlohmann_json PkgConfig::HTTPLIB absl::strings)
 
 add_library(posetransfer_server
-  pose_transfer_server.cc pose_transfer_service.cc request_handler.cc status_conversion.cc)
+  pose_transfer_server.cc pose_transfer_service.cc request_handler.cc status_conversion.cc
+  token_authenticator.cc transport_security.cc)
 target_include_directories(posetransfer_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posetransfer_server
   PUBLIC posetransfer_server_core posetransfer_proto gRPC::grpc++
-  PRIVATE posetransfer_codec gRPC::grpc++_reflection absl::strings absl::str_format)
+  PRIVATE posetransfer_codec posetransfer_common gRPC::grpc++_reflection absl::strings absl::str_format)
 
 add_executable(posetransfer-server server_main.cc)
 target_link_libraries(posetransfer-server PRIVATE posetransfer_server absl::flags

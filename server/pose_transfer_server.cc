@@ -3,6 +3,8 @@
 #include <thread>
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
+
+#include "server/token_authenticator.h"
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 
@@ -48,6 +50,22 @@ struct PoseTransferServer::Parts {
 absl::StatusOr<std::unique_ptr<PoseTransferServer>> PoseTransferServer::Start(
     const ServerOptions& options) {
   if (absl::Status s = options.Validate(); !s.ok()) return s;
+  std::shared_ptr<TokenAuthenticator> auth;
+  if (!options.auth_tokens_file.empty()) {
+    TokenAuthenticator::Options a;
+    a.token_file = options.auth_tokens_file;
+    if (options.public_health) a.public_methods.push_back("/grpc.health.v1.Health/");
+    if (options.public_reflection) {
+      a.public_methods.push_back("/grpc.reflection.v1alpha.ServerReflection/");
+      a.public_methods.push_back("/grpc.reflection.v1.ServerReflection/");
+    }
+    absl::StatusOr<std::shared_ptr<TokenAuthenticator>> created = TokenAuthenticator::Create(std::move(a));
+    if (!created.ok()) return created.status();
+    auth = *std::move(created);
+  }
+  absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
+      MakeServerCredentials(options.security, options.address, auth);
+  if (!credentials.ok()) return credentials.status();
   auto parts = std::make_unique<Parts>();
   Parts& p = *parts;
   p.options = options;
@@ -81,7 +99,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferServer>> PoseTransferServer::Start(
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(options.address, grpc::InsecureServerCredentials(), &p.port);
+  builder.AddListeningPort(options.address, *credentials, &p.port);
   builder.RegisterService(p.service.get());
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
   builder.SetMaxSendMessageSize(options.max_message_bytes);
@@ -111,7 +129,11 @@ PoseTransferServer::PoseTransferServer(std::unique_ptr<Parts> parts) : parts_(st
 PoseTransferServer::~PoseTransferServer() {
   Shutdown(absl::ZeroDuration());
   // Workers use the handler, and the manager's thread calls UpdateHealth: both stop
-  // before the rest goes.
+  // before the rest goes. UpdateHealth must not reach the manager while it is destroyed.
+  {
+    absl::MutexLock lock(&parts_->mu);
+    parts_->serving_started = false;
+  }
   parts_->queue.reset();
   parts_->models.reset();
 }

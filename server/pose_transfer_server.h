@@ -12,6 +12,7 @@
 #include "server/metrics.h"
 #include "server/model_manager.h"
 #include "server/request_handler.h"
+#include "server/transport_security.h"
 
 namespace posetransfer::server {
 
@@ -35,6 +36,13 @@ struct ServerOptions {
   /// "host:port" of /metrics, or "" for none.
   std::string metrics_address;
   bool log_requests = true;
+  /// TLS / mutual TLS, or plaintext (loopback only unless allow_insecure).
+  TransportSecurityOptions security;
+  /// Bearer tokens every call must carry (token_authenticator.h); "" accepts any caller.
+  std::string auth_tokens_file;
+  /// With tokens: whether grpc.health.v1 and server reflection answer without one.
+  bool public_health = true;
+  bool public_reflection = false;
   /// Replaces the production loader (tests).
   ModelLoader loader;
 
@@ -45,7 +53,8 @@ struct ServerOptions {
 class PoseTransferServer {
  public:
   /// Binds, starts serving and starts loading models in the background (health is
-  /// NOT_SERVING until a model is available). Unavailable when the address is taken.
+  /// NOT_SERVING until a model is available). Unavailable when the address is taken;
+  /// InvalidArgument / NotFound for bad security settings (transport_security.h).
   static absl::StatusOr<std::unique_ptr<PoseTransferServer>> Start(const ServerOptions& options);
   /// Shutdown(zero) when not called before.
   ~PoseTransferServer();

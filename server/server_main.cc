@@ -23,6 +23,13 @@ ABSL_FLAG(int, cache_entries, 64, "source analyses kept for repeated sources (0 
 ABSL_FLAG(std::string, metrics_address, "", "host:port for Prometheus /metrics ('' = off)");
 ABSL_FLAG(double, drain_seconds, 10.0, "on SIGTERM, how long in-flight calls may finish");
 ABSL_FLAG(bool, log_requests, true, "one log line per request on stderr");
+ABSL_FLAG(std::string, tls_cert, "", "PEM certificate chain: serve TLS (with --tls_key)");
+ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert");
+ABSL_FLAG(std::string, tls_client_ca, "", "PEM CAs: require client certificates from them (mTLS)");
+ABSL_FLAG(bool, allow_insecure, false, "allow plaintext on a non-loopback address");
+ABSL_FLAG(std::string, auth_tokens, "", "file of bearer tokens, one per line (reloaded on change)");
+ABSL_FLAG(bool, public_health, true, "with --auth_tokens: health checks need no token");
+ABSL_FLAG(bool, public_reflection, false, "with --auth_tokens: reflection needs no token");
 
 namespace {
 
@@ -51,6 +58,13 @@ int Run() {
   o.analysis_cache_entries = static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_cache_entries)));
   o.metrics_address = absl::GetFlag(FLAGS_metrics_address);
   o.log_requests = absl::GetFlag(FLAGS_log_requests);
+  o.security.tls_cert_file = absl::GetFlag(FLAGS_tls_cert);
+  o.security.tls_key_file = absl::GetFlag(FLAGS_tls_key);
+  o.security.tls_client_ca_file = absl::GetFlag(FLAGS_tls_client_ca);
+  o.security.allow_insecure = absl::GetFlag(FLAGS_allow_insecure);
+  o.auth_tokens_file = absl::GetFlag(FLAGS_auth_tokens);
+  o.public_health = absl::GetFlag(FLAGS_public_health);
+  o.public_reflection = absl::GetFlag(FLAGS_public_reflection);
 
   // Signals go to the thread that waits for them, not to gRPC's or LibTorch's threads.
   sigset_t signals;

@@ -64,9 +64,11 @@ if(POSETRANSFER_WITH_TORCH)
   posetransfer_add_test(server_test LABEL torch
     SOURCES
       server/pose_transfer_server_test.cc
+      server/security_test.cc
       server/server_parts_test.cc
       server/version_policy_test.cc
     LIBS posetransfer_server posetransfer_codec posetransfer_testing_models PkgConfig::HTTPLIB)
+  target_compile_definitions(server_test PRIVATE POSETRANSFER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # An independent client (Node.js grpc-js + Google's draco3d) against the server
   # binary serving the shipped models.
   posetransfer_add_test(client_test LABEL torch
@@ -94,6 +96,13 @@ if(POSETRANSFER_WITH_TORCH)
             ${PROJECT_SOURCE_DIR}/models ${PROJECT_SOURCE_DIR}/samples
             ${CMAKE_BINARY_DIR}/cli_test ${CMAKE_BINARY_DIR}/node/node_modules)
   set_tests_properties(cli_end_to_end PROPERTIES LABELS "torch;interop" TIMEOUT 600
+    FIXTURES_REQUIRED node_packages)
+  # The compose file and Kubernetes manifests against the Dockerfile and the server.
+  add_test(NAME deploy_manifests
+    COMMAND ${CMAKE_COMMAND} -E env ROOT=${PROJECT_SOURCE_DIR}
+            NODE_PATH=${CMAKE_BINARY_DIR}/node/node_modules
+            node --test ${CMAKE_CURRENT_SOURCE_DIR}/node/deploy_manifests.test.js)
+  set_tests_properties(deploy_manifests PROPERTIES LABELS "interop" TIMEOUT 120
     FIXTURES_REQUIRED node_packages)
   posetransfer_add_test(model_test LABEL torch
     SOURCES pipeline/model/model_test.cc

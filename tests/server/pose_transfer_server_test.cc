@@ -343,6 +343,21 @@ TEST_F(ServerTest, FullQueueIsResourceExhaustedAndDeadlinesAreHonoured) {
             grpc::DEADLINE_EXCEEDED);
 }
 
+// Regression: the manager's thread reported a finished load to a server whose manager
+// was being destroyed (a null dereference when a server went away during its first load).
+TEST_F(ServerTest, CanBeDestroyedWhileModelsLoad) {
+  for (int i = 0; i < 20; ++i) {
+    ServerOptions options;
+    options.address = "127.0.0.1:0";
+    options.model_root = root_;
+    options.log_requests = false;
+    options.torch_threads = 1;
+    auto server = PoseTransferServer::Start(options);
+    ASSERT_TRUE(server.ok()) << server.status();
+    if (i % 2) std::this_thread::sleep_for(std::chrono::milliseconds(i));
+  }
+}
+
 TEST_F(ServerTest, StartFailsCleanlyWhenThePortIsTaken) {
   Start();
   ServerOptions options;
