@@ -115,4 +115,34 @@ expect_code 4 cli analyze "$src" -o "$work/x.glb" --model humanoid --version 99
 expect_code 5 "$bin/posetransfer" --server 127.0.0.1:1 --deadline 2 models
 stop_server
 expect_code 5 cli health --deadline 2
+
+# A server with TLS, client certificates and tokens: the CLI gets in only with all three;
+# the token comes from $POSETRANSFER_TOKEN or --token_file, never from a flag value.
+"$here/../testing/make_test_certs.sh" "$work/certs"
+token=cli-test-token-0123456789
+printf '%s\n' "$token" > "$work/tokens.txt"
+start_server "$bin/posetransfer-server" "$work/tls_server.log" --model_root "$models" \
+  --default_model humanoid --worker_threads 1 --tls_cert "$work/certs/server.pem" \
+  --tls_key "$work/certs/server.key" --tls_client_ca "$work/certs/ca.pem" \
+  --auth_tokens "$work/tokens.txt" --public_health=false
+port=$server_port
+tls=(--tls_ca "$work/certs/ca.pem" --tls_cert "$work/certs/client.pem" --tls_key "$work/certs/client.key")
+for _ in $(seq 1 600); do
+  POSETRANSFER_TOKEN=$token cli "${tls[@]}" health --deadline 1 > /dev/null 2>&1 && break; sleep 0.2
+done
+POSETRANSFER_TOKEN=$token expect_code 0 cli "${tls[@]}" transfer "$src" "$tgt" -o "$work/tls.obj"
+same_vertices "$work/ref.obj" "$work/tls.obj"
+printf '%s\n' "$token" > "$work/my_token"
+expect_code 0 cli "${tls[@]}" --token_file "$work/my_token" models
+expect_code 4 cli "${tls[@]}" models                         # no token
+grep -q "bearer token" "$work/err.txt"
+POSETRANSFER_TOKEN=wrong-token-0123456789 expect_code 4 cli "${tls[@]}" models
+POSETRANSFER_TOKEN=$token expect_code 5 cli --tls_ca "$work/certs/ca.pem" models --deadline 5  # no client cert
+POSETRANSFER_TOKEN=$token expect_code 5 cli models --deadline 5                                 # plaintext
+POSETRANSFER_TOKEN=$token expect_code 5 cli --tls_ca "$work/certs/ca.pem" --tls_cert "$work/certs/expired.pem" \
+  --tls_key "$work/certs/expired.key" models --deadline 5
+expect_code 2 cli --tls_cert "$work/certs/client.pem" models  # certificate without key
+expect_code 3 cli --tls_ca "$work/certs/missing.pem" models
+expect_code 3 cli "${tls[@]}" --token_file "$work/missing_token" models
+stop_server
 echo "cli_test: ok"
