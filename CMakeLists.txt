@@ -11,8 +11,14 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 # Sanitize: ASan + UBSan for the torch-free libraries and tests (scripts/test.sh --sanitize).
+# With clang, fuzzer-no-link adds libFuzzer's coverage feedback to every library the
+# fuzz targets call (they link -fsanitize=fuzzer themselves).
+set(_sanitizers "address,undefined")
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  set(_sanitizers "address,undefined,fuzzer-no-link")
+endif()
 set(CMAKE_CXX_FLAGS_SANITIZE
-    "-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined"
+    "-O1 -g -fno-omit-frame-pointer -fsanitize=${_sanitizers} -fno-sanitize-recover=undefined"
     CACHE STRING "" FORCE)
 set(CMAKE_EXE_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined" CACHE STRING "" FORCE)
 set(CMAKE_SHARED_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined" CACHE STRING "" FORCE)
@@ -52,10 +58,10 @@ find_package(draco REQUIRED CONFIG)
 find_package(nlohmann_json REQUIRED CONFIG)
 find_package(meshoptimizer REQUIRED CONFIG)
 find_package(PNG REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(gRPC 1.51 REQUIRED CONFIG)
 if(POSETRANSFER_WITH_TORCH)
   find_package(Torch REQUIRED)
-  find_package(Protobuf REQUIRED)
-  find_package(gRPC 1.51 REQUIRED CONFIG)
 endif()
 
 enable_testing()
@@ -69,9 +75,9 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
 endif()
 
 add_subdirectory(pipeline)
+add_subdirectory(proto)
+add_subdirectory(server)  # its request decoding is torch-free (fuzzed in the sanitizer build)
 if(POSETRANSFER_WITH_TORCH)
-  add_subdirectory(proto)
-  add_subdirectory(server)
   add_subdirectory(client)
   add_subdirectory(bench)
 endif()

@@ -14,17 +14,9 @@
 #include "server/analysis_cache.h"
 #include "server/metrics.h"
 #include "server/model_manager.h"
+#include "server/request_decoding.h"
 
 namespace posetransfer::server {
-
-struct RequestLimits {
-  /// Most bytes of one Draco mesh.
-  int64_t max_mesh_bytes = int64_t{64} << 20;
-  /// Most vertices of one mesh (ResourceExhausted beyond).
-  int64_t max_vertices = 200'000;
-  /// Most targets of one TransferMotion call.
-  int max_targets_per_motion = 256;
-};
 
 /// What a handler may ask about its call while it works.
 struct CallControl {

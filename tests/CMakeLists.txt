@@ -69,6 +69,9 @@ if(POSETRANSFER_WITH_TORCH)
       server/version_policy_test.cc
     LIBS posetransfer_server posetransfer_codec posetransfer_testing_models PkgConfig::HTTPLIB)
   target_compile_definitions(server_test PRIVATE POSETRANSFER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  posetransfer_add_test(server_soak_test LABEL "torch;soak"
+    SOURCES server/soak_test.cc
+    LIBS posetransfer_server posetransfer_codec posetransfer_testing_models)
   # An independent client (Node.js grpc-js + Google's draco3d) against the server
   # binary serving the shipped models.
   posetransfer_add_test(client_test LABEL torch
@@ -127,4 +130,16 @@ if(POSETRANSFER_FUZZ)
             -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/fuzz-artifacts/
             "${_scratch}" "${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/draco_decode")
   set_tests_properties(draco_decode_fuzz PROPERTIES LABELS "notorch;fuzz")
+
+  add_executable(request_fuzzer fuzz/request_fuzzer.cc)
+  target_compile_options(request_fuzzer PRIVATE -fsanitize=fuzzer)
+  target_link_options(request_fuzzer PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(request_fuzzer PRIVATE posetransfer_server_requests)
+  file(MAKE_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/fuzz-corpus-request")
+  add_test(NAME request_fuzz
+    COMMAND request_fuzzer -seed=1 -max_total_time=30 -rss_limit_mb=2048
+            -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/fuzz-artifacts/
+            "${CMAKE_CURRENT_BINARY_DIR}/fuzz-corpus-request"
+            "${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/request")
+  set_tests_properties(request_fuzz PROPERTIES LABELS "notorch;fuzz")
 endif()
