@@ -9,16 +9,6 @@
 
 namespace posetransfer::client {
 
-namespace {
-
-absl::StatusOr<std::string> ReadPem(const std::string& path, const char* flag) {
-  absl::StatusOr<std::string> pem = pipeline::ReadFileBytes(path, 1 << 20);
-  if (!pem.ok()) return absl::Status(pem.status().code(), absl::StrCat(flag, ": ", pem.status().message()));
-  return pem;
-}
-
-}  // namespace
-
 absl::StatusOr<std::unique_ptr<ServerConnection>> ServerConnection::Create(const CliOptions& options) {
   if (options.tls_cert.empty() != options.tls_key.empty()) {
     return absl::InvalidArgumentError("--tls_cert and --tls_key go together");
@@ -27,14 +17,14 @@ absl::StatusOr<std::unique_ptr<ServerConnection>> ServerConnection::Create(const
   if (!options.tls_ca.empty() || !options.tls_cert.empty()) {
     grpc::SslCredentialsOptions ssl;
     if (!options.tls_ca.empty()) {
-      absl::StatusOr<std::string> ca = ReadPem(options.tls_ca, "--tls_ca");
+      absl::StatusOr<std::string> ca = pipeline::ReadPemFile(options.tls_ca, "--tls_ca");
       if (!ca.ok()) return ca.status();
       ssl.pem_root_certs = *ca;
     }
     if (!options.tls_cert.empty()) {
-      absl::StatusOr<std::string> cert = ReadPem(options.tls_cert, "--tls_cert");
+      absl::StatusOr<std::string> cert = pipeline::ReadPemFile(options.tls_cert, "--tls_cert");
       if (!cert.ok()) return cert.status();
-      absl::StatusOr<std::string> key = ReadPem(options.tls_key, "--tls_key");
+      absl::StatusOr<std::string> key = pipeline::ReadPemFile(options.tls_key, "--tls_key");
       if (!key.ok()) return key.status();
       ssl.pem_cert_chain = *cert;
       ssl.pem_private_key = *key;

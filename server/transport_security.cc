@@ -5,19 +5,6 @@
 #include "pipeline/common/file_io.h"
 
 namespace posetransfer::server {
-namespace {
-
-absl::StatusOr<std::string> ReadPem(const std::string& path, absl::string_view flag) {
-  absl::StatusOr<std::string> pem = pipeline::ReadFileBytes(path, 1 << 20);
-  if (!pem.ok()) return absl::Status(pem.status().code(), absl::StrCat(flag, ": ", pem.status().message()));
-  if (!absl::StrContains(*pem, "-----BEGIN ")) {
-    return absl::InvalidArgumentError(absl::StrCat(flag, ": ", path, " is not a PEM file"));
-  }
-  return pem;
-}
-
-}  // namespace
-
 bool IsLoopbackAddress(absl::string_view address) {
   const size_t colon = address.rfind(':');
   const absl::string_view host = address.substr(0, colon == absl::string_view::npos ? address.size() : colon);
@@ -34,15 +21,15 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(
   if (!o.tls_cert_file.empty()) {
     grpc::SslServerCredentialsOptions ssl;
     grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
-    absl::StatusOr<std::string> cert = ReadPem(o.tls_cert_file, "--tls_cert");
+    absl::StatusOr<std::string> cert = pipeline::ReadPemFile(o.tls_cert_file, "--tls_cert");
     if (!cert.ok()) return cert.status();
-    absl::StatusOr<std::string> key = ReadPem(o.tls_key_file, "--tls_key");
+    absl::StatusOr<std::string> key = pipeline::ReadPemFile(o.tls_key_file, "--tls_key");
     if (!key.ok()) return key.status();
     pair.cert_chain = *cert;
     pair.private_key = *key;
     ssl.pem_key_cert_pairs.push_back(pair);
     if (!o.tls_client_ca_file.empty()) {
-      absl::StatusOr<std::string> ca = ReadPem(o.tls_client_ca_file, "--tls_client_ca");
+      absl::StatusOr<std::string> ca = pipeline::ReadPemFile(o.tls_client_ca_file, "--tls_client_ca");
       if (!ca.ok()) return ca.status();
       ssl.pem_root_certs = *ca;
       ssl.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fstream>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 
 namespace posetransfer::pipeline {
@@ -48,6 +49,15 @@ absl::Status WriteFileAtomically(const std::string& path, absl::string_view byte
         absl::StrCat("cannot move '", temporary, "' to '", path, "': ", reason));
   }
   return absl::OkStatus();
+}
+
+absl::StatusOr<std::string> ReadPemFile(const std::string& path, absl::string_view flag) {
+  absl::StatusOr<std::string> pem = ReadFileBytes(path, 1 << 20);
+  if (!pem.ok()) return absl::Status(pem.status().code(), absl::StrCat(flag, ": ", pem.status().message()));
+  if (!absl::StrContains(*pem, "-----BEGIN ")) {
+    return absl::InvalidArgumentError(absl::StrCat(flag, ": ", path, " is not a PEM file"));
+  }
+  return pem;
 }
 
 }  // namespace posetransfer::pipeline

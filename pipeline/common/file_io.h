@@ -14,6 +14,11 @@ namespace posetransfer::pipeline {
 /// longer than `max_bytes`, DataLoss when reading fails.
 absl::StatusOr<std::string> ReadFileBytes(const std::string& path, int64_t max_bytes);
 
+/// A PEM file (certificates, keys) read for the option named `flag` (e.g. "--tls_cert"),
+/// which prefixes every message. NotFound when unreadable, InvalidArgument when the file
+/// holds no PEM block.
+absl::StatusOr<std::string> ReadPemFile(const std::string& path, absl::string_view flag);
+
 /// Writes `bytes` to `path` through `path`.tmp, flushed, then renamed over `path`, so a
 /// reader never sees a half-written file. PermissionDenied (with the reason) on failure;
 /// the temporary file is removed.
