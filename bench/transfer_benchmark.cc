@@ -52,7 +52,7 @@ BENCHMARK(BM_TransferTwoMeshes)->Unit(benchmark::kMillisecond)->UseRealTime();
 void BM_AnalyzeOneMesh(benchmark::State& state) {
   const Fixture* f = Load();
   for (auto _ : state) {
-    auto a = f->runner->Analyze(f->target, UpAxis::kPlusY);
+    auto a = f->runner->Analyze(f->target, {});
     benchmark::DoNotOptimize(a);
   }
 }
@@ -60,8 +60,8 @@ BENCHMARK(BM_AnalyzeOneMesh)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_TransferCachedSource(benchmark::State& state) {
   const Fixture* f = Load();
-  auto s = f->runner->Analyze(f->source, UpAxis::kPlusY);
-  auto t = f->runner->Analyze(f->target, UpAxis::kPlusY);
+  auto s = f->runner->Analyze(f->source, {});
+  auto t = f->runner->Analyze(f->target, {});
   for (auto _ : state) {
     auto r = f->runner->Transfer(*s->analysis, *t->analysis, {});
     benchmark::DoNotOptimize(r);

@@ -26,7 +26,7 @@ int RunAnalyze(const CliOptions& o, const std::vector<std::string>& args) {
   ServerConnection& server = **connection;
   v1::AnalyzeRequest request;
   server.FillModel(*request.mutable_model());
-  if (absl::Status s = FillUpload(mesh->mesh, o.up, *request.mutable_mesh()); !s.ok()) {
+  if (absl::Status s = FillUpload(mesh->mesh, {o.up, o.forward}, *request.mutable_mesh()); !s.ok()) {
     return Fail(kFile, absl::StrCat(args[0], ": ", s.message()));
   }
   request.mutable_output()->set_weights_format(v1::WEIGHTS_FORMAT_DENSE);

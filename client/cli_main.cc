@@ -24,6 +24,8 @@ ABSL_FLAG(std::string, o, "", "output: a mesh file (.obj .ply .drc .glb .gltf), 
 ABSL_FLAG(std::string, model, "", "model name; empty: the server's default model");
 ABSL_FLAG(int64_t, version, 0, "model version (0 = the newest available)");
 ABSL_FLAG(std::string, up, "+y", "up axis of the input meshes: +y, +z, -z, +x, ... (glTF is +y)");
+ABSL_FLAG(std::string, forward, "",
+          "axis the input characters face (+z for glTF characters); empty: estimated by the model");
 ABSL_FLAG(bool, keep_orientation, false, "keep the source's global orientation");
 ABSL_FLAG(std::string, weights, "", "also write the skinning weights: W.csv or W.npy (V x K)");
 ABSL_FLAG(std::string, preview, "", "also render source | target | result to this PNG");
@@ -62,17 +64,17 @@ const std::vector<Command>& Commands() {
        "Inputs and OUT: .obj .ply .drc .glb .gltf. OUT keeps SOURCE's vertex order. A glTF OUT of\n"
        "a glTF SOURCE keeps its rig, materials and UVs; of any other SOURCE it carries the\n"
        "predicted skeleton and weights as a skin.",
-       {"o", "weights", "preview", "model", "version", "up", "keep_orientation", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
+       {"o", "weights", "preview", "model", "version", "up", "forward", "keep_orientation", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"motion", RunMotion, "motion SOURCE TARGET... -o OUT_DIR", "one frame per target pose (+ BVH)",
        "Writes OUT_DIR/frame_NNNN.EXT, SOURCE in the pose of each target, with a progress bar.\n"
        "A TARGET is a mesh file, a folder of mesh files (sorted by name), or a glTF file with an\n"
        "animation (sampled at --fps). The source is analysed once on the server.",
-       {"o", "format", "bvh", "fps", "batch", "model", "version", "up", "keep_orientation", "server",
+       {"o", "format", "bvh", "fps", "batch", "model", "version", "up", "forward", "keep_orientation", "server",
         "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"analyze", RunAnalyze, "analyze MESH -o OUT.glb", "an automatic rig (glTF skin)",
        "Writes MESH with its predicted skeleton and skinning weights as a glTF skin\n"
        "(JOINTS_0 / WEIGHTS_0): an automatic rig.",
-       {"o", "weights", "model", "version", "up", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
+       {"o", "weights", "model", "version", "up", "forward", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"models", RunModels, "models", "the server's models and their states", "Lists every model version on the server and its state.",
        {"server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"health", RunHealth, "health [--model NAME]", "is the server (or a model) serving",
@@ -180,9 +182,20 @@ int Main(int argc, char** argv) {
   args.erase(args.begin());
   absl::StatusOr<pipeline::UpAxis> up = pipeline::ParseUpAxis(absl::GetFlag(FLAGS_up));
   if (!up.ok()) return Fail(kUsage, absl::StrCat("--up: ", up.status().message()));
+  std::optional<pipeline::UpAxis> forward;
+  if (const std::string text = absl::GetFlag(FLAGS_forward); !text.empty()) {
+    absl::StatusOr<pipeline::UpAxis> parsed = pipeline::ParseUpAxis(text);
+    if (!parsed.ok()) return Fail(kUsage, absl::StrCat("--forward: ", parsed.status().message()));
+    if (absl::Status s = pipeline::ForwardYaw({*up, *parsed}).status(); !s.ok()) {
+      return Fail(kUsage, absl::StrCat("--forward: ", s.message()));
+    }
+    forward = *parsed;
+  }
   absl::StatusOr<std::string> token = Token();
   if (!token.ok()) return Fail(kFile, std::string(token.status().message()));
-  return command->run(OptionsFromFlags(*up, *std::move(token)), args);
+  CliOptions options = OptionsFromFlags(*up, *std::move(token));
+  options.forward = forward;
+  return command->run(options, args);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #define POSETRANSFER_CLIENT_CLI_OPTIONS_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "pipeline/geometry/canonical_frame.h"
@@ -18,6 +19,7 @@ struct CliOptions {
   std::string model;                       // empty: the server's default model
   int64_t version = 0;                     // 0: the newest available version
   pipeline::UpAxis up = pipeline::UpAxis::kPlusY;  // up axis of every input mesh
+  std::optional<pipeline::UpAxis> forward;  // axis the input characters face; unset: estimated
   bool keep_orientation = false;           // keep the source's global orientation
   std::string out;                         // -o: output file (or folder for motion)
   std::string weights;                     // optional .csv / .npy of skinning weights

@@ -38,11 +38,16 @@ absl::StatusOr<InputMesh> ReadInputMesh(const std::string& path) {
   return in;
 }
 
-absl::Status FillUpload(const pipeline::Mesh& mesh, pipeline::UpAxis up, v1::Mesh& out) {
+absl::Status FillUpload(const pipeline::Mesh& mesh, const pipeline::MeshOrientation& orientation,
+                        v1::Mesh& out) {
   absl::StatusOr<std::string> bytes = pipeline::EncodeDraco(mesh, {});
   if (!bytes.ok()) return bytes.status();
   out.set_draco(*std::move(bytes));
-  out.set_up_axis(static_cast<v1::UpAxis>(static_cast<int>(up) + 1));  // same order, 1-based
+  // The proto's axes are pipeline::UpAxis in the same order, 1-based (0: unspecified).
+  out.set_up_axis(static_cast<v1::UpAxis>(static_cast<int>(orientation.up) + 1));
+  if (orientation.forward.has_value()) {
+    out.set_forward_axis(static_cast<v1::UpAxis>(static_cast<int>(*orientation.forward) + 1));
+  }
   return absl::OkStatus();
 }
 

@@ -26,7 +26,9 @@ absl::StatusOr<InputMesh> ReadInputMesh(const std::string& path);
 
 /// Encodes `mesh` for the wire as sequential Draco, which keeps its vertex order, so the
 /// server's per-vertex answers line up with the user's file.
-absl::Status FillUpload(const pipeline::Mesh& mesh, pipeline::UpAxis up, v1::Mesh& out);
+/// `orientation` sets the message's up and forward axes.
+absl::Status FillUpload(const pipeline::Mesh& mesh, const pipeline::MeshOrientation& orientation,
+                        v1::Mesh& out);
 
 }  // namespace posetransfer::client
 

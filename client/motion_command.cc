@@ -85,7 +85,7 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
   ServerConnection& server = **connection;
   v1::TransferMotionRequest request;
   server.FillModel(*request.mutable_model());
-  if (absl::Status s = FillUpload(source->mesh, o.up, *request.mutable_source()); !s.ok()) {
+  if (absl::Status s = FillUpload(source->mesh, {o.up, o.forward}, *request.mutable_source()); !s.ok()) {
     return Fail(kFile, absl::StrCat(args[0], ": ", s.message()));
   }
   request.mutable_options()->set_keep_source_orientation(o.keep_orientation);
@@ -102,7 +102,7 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
     for (int i = start; i < end; ++i) {
       absl::StatusOr<pipeline::Mesh> pose = reader.Read((*poses)[i]);
       if (!pose.ok()) return Fail(kFile, std::string(pose.status().message()));
-      if (absl::Status s = FillUpload(*pose, o.up, *request.add_targets()); !s.ok()) {
+      if (absl::Status s = FillUpload(*pose, {o.up, o.forward}, *request.add_targets()); !s.ok()) {
         return Fail(kFile, absl::StrCat((*poses)[i].path, ": ", s.message()));
       }
     }

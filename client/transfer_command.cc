@@ -30,10 +30,10 @@ int RunTransfer(const CliOptions& o, const std::vector<std::string>& args) {
   ServerConnection& server = **connection;
   v1::TransferRequest request;
   server.FillModel(*request.mutable_model());
-  if (absl::Status s = FillUpload(source->mesh, o.up, *request.mutable_source()); !s.ok()) {
+  if (absl::Status s = FillUpload(source->mesh, {o.up, o.forward}, *request.mutable_source()); !s.ok()) {
     return Fail(kFile, absl::StrCat(args[0], ": ", s.message()));
   }
-  if (absl::Status s = FillUpload(target->mesh, o.up, *request.mutable_target()); !s.ok()) {
+  if (absl::Status s = FillUpload(target->mesh, {o.up, o.forward}, *request.mutable_target()); !s.ok()) {
     return Fail(kFile, absl::StrCat(args[1], ": ", s.message()));
   }
   request.mutable_options()->set_keep_source_orientation(o.keep_orientation);

@@ -6,8 +6,9 @@
 namespace posetransfer::server {
 
 std::string AnalysisCache::Key(const std::string& model, int64_t version, int up_axis,
-                               const std::string& draco_bytes) {
-  return absl::StrCat(model, "/", version, "/", up_axis, "/", pipeline::Sha256Hex(draco_bytes));
+                               int forward_axis, const std::string& draco_bytes) {
+  return absl::StrCat(model, "/", version, "/", up_axis, "/", forward_axis, "/",
+                      pipeline::Sha256Hex(draco_bytes));
 }
 
 std::shared_ptr<const pipeline::AnalysisResult> AnalysisCache::Find(const std::string& key) {

@@ -21,8 +21,9 @@ class AnalysisCache {
   /// Keeps at most `capacity` analyses (0 disables the cache).
   explicit AnalysisCache(size_t capacity) : capacity_(capacity) {}
 
-  /// Key of an analysis: the model version, the up axis and the sha256 of the Draco bytes.
-  static std::string Key(const std::string& model, int64_t version, int up_axis,
+  /// Key of an analysis: the model version, the up and forward axes (wire values) and the
+  /// sha256 of the Draco bytes.
+  static std::string Key(const std::string& model, int64_t version, int up_axis, int forward_axis,
                          const std::string& draco_bytes);
 
   /// The cached analysis (and marks it most recently used), or nullptr.

@@ -17,7 +17,18 @@ absl::StatusOr<DecodedMesh> DecodeMesh(const v1::Mesh& in, const std::string& fi
                      field + ".up_axis");
   }
   // The proto's axes 1..6 are pipeline::UpAxis in the same order; 0 means +Y.
-  out.up = static_cast<pipeline::UpAxis>(std::max(axis, 1) - 1);
+  out.orientation.up = static_cast<pipeline::UpAxis>(std::max(axis, 1) - 1);
+  const int forward = in.forward_axis();
+  if (forward < 0 || forward > v1::UP_AXIS_MINUS_X) {
+    return WithField(absl::InvalidArgumentError(absl::StrCat("unknown forward axis ", forward)),
+                     field + ".forward_axis");
+  }
+  if (forward != v1::UP_AXIS_UNSPECIFIED) {  // unspecified: the model estimates the facing
+    out.orientation.forward = static_cast<pipeline::UpAxis>(forward - 1);
+    if (absl::Status s = pipeline::ForwardYaw(out.orientation).status(); !s.ok()) {
+      return WithField(s, field + ".forward_axis");
+    }
+  }
   if (in.draco().empty()) {
     return WithField(absl::InvalidArgumentError("empty; send a Draco-encoded triangle mesh"),
                      field + ".draco");

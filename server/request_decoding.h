@@ -24,7 +24,7 @@ struct RequestLimits {
 
 struct DecodedMesh {
   pipeline::Mesh mesh;  // validated: finite, in-range indices, within the limits
-  pipeline::UpAxis up = pipeline::UpAxis::kPlusY;
+  pipeline::MeshOrientation orientation;  // forward axis checked perpendicular to up
 };
 
 /// Decodes and validates the mesh at request field `field` (e.g. "source").

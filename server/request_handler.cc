@@ -134,7 +134,8 @@ absl::StatusOr<std::shared_ptr<const AnalysisResult>> AnalyzeMesh(
   const absl::Time start = absl::Now();
   std::string key;
   if (use_cache) {
-    key = AnalysisCache::Key(model.name, model.version, proto.up_axis(), proto.draco());
+    key = AnalysisCache::Key(model.name, model.version, proto.up_axis(), proto.forward_axis(),
+                             proto.draco());
     if (std::shared_ptr<const AnalysisResult> hit = cache.Find(key)) {
       metrics.Increment("posetransfer_analysis_cache_total", {{"result", "hit"}});
       timings.set_source_cache_hit(true);
@@ -142,7 +143,7 @@ absl::StatusOr<std::shared_ptr<const AnalysisResult>> AnalyzeMesh(
     }
     metrics.Increment("posetransfer_analysis_cache_total", {{"result", "miss"}});
   }
-  absl::StatusOr<AnalysisResult> a = model.runner->Analyze(mesh.mesh, mesh.up);
+  absl::StatusOr<AnalysisResult> a = model.runner->Analyze(mesh.mesh, mesh.orientation);
   if (!a.ok()) return WithField(a.status(), field);
   auto shared = std::make_shared<const AnalysisResult>(*std::move(a));
   if (use_cache) cache.Insert(key, shared);

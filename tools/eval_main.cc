@@ -37,6 +37,8 @@ ABSL_FLAG(std::string, json, "", "Also write the report as JSON here.");
 ABSL_FLAG(std::string, preview, "", "Folder for source | target | result | truth PNGs.");
 ABSL_FLAG(int, preview_count, 4, "Pairs per list to preview.");
 ABSL_FLAG(std::string, triplets, "", "Score a folder of NN_src/NN_gt/NN_out OBJ triplets.");
+ABSL_FLAG(std::string, forward, "",
+          "With --method model: the axis every character faces (+z, ...); empty: estimated.");
 
 namespace posetransfer::tools {
 namespace {
@@ -72,6 +74,13 @@ absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
   return pipeline::PoseTransferRunner::Load(absl::GetFlag(FLAGS_model), {});
 }
 
+// +Y up, and the facing of --forward when given (checked in main).
+pipeline::MeshOrientation Orientation() {
+  pipeline::MeshOrientation o;
+  if (const std::string f = absl::GetFlag(FLAGS_forward); !f.empty()) o.forward = *pipeline::ParseUpAxis(f);
+  return o;
+}
+
 pipeline::TransferMethod ModelMethod(const pipeline::PoseTransferRunner* runner) {
   return [runner](const pipeline::PairInputs& in)
              -> absl::StatusOr<pipeline::TransferOutput> {
@@ -80,7 +89,7 @@ pipeline::TransferMethod ModelMethod(const pipeline::PoseTransferRunner* runner)
           "the model is for ", runner->tree(), ", the pair is ", in.tree->name()));
     }
     absl::StatusOr<pipeline::RunnerResult> r =
-        runner->Transfer(in.source.mesh, in.target.mesh, {});
+        runner->Transfer(in.source.mesh, in.target.mesh, {}, Orientation());
     if (!r.ok()) return r.status();
     return pipeline::TransferOutput{r->V, r->result_keypoints, r->weights};
   };
@@ -112,7 +121,7 @@ int ScoreTriplets(const std::string& dir) {
     absl::Status status = !scored.ok() ? scored.status() : truth.status();
     if (status.ok() && runner != nullptr) {
       auto target = pipeline::ReadMeshFile(absl::StrCat(dir, "/", id, "_tgt.obj"));
-      auto result = target.ok() ? runner->Transfer(scored->mesh, target->mesh, {})
+      auto result = target.ok() ? runner->Transfer(scored->mesh, target->mesh, {}, Orientation())
                                 : absl::StatusOr<pipeline::RunnerResult>(target.status());
       status = result.status();
       if (status.ok()) {
@@ -152,6 +161,15 @@ int ScoreTriplets(const std::string& dir) {
 
 int Run() {
   at::set_num_threads(1);
+  if (const std::string f = absl::GetFlag(FLAGS_forward); !f.empty()) {
+    const absl::StatusOr<pipeline::UpAxis> forward = pipeline::ParseUpAxis(f);
+    const absl::Status s = forward.ok() ? pipeline::ForwardYaw({pipeline::UpAxis::kPlusY, *forward}).status()
+                                        : forward.status();
+    if (!s.ok()) {
+      std::fprintf(stderr, "--forward: %s\n", std::string(s.message()).c_str());
+      return 2;
+    }
+  }
   if (!absl::GetFlag(FLAGS_triplets).empty()) return ScoreTriplets(absl::GetFlag(FLAGS_triplets));
   const std::string root = absl::GetFlag(FLAGS_data);
   if (root.empty()) {

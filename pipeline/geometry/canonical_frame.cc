@@ -45,6 +45,20 @@ Eigen::Matrix3d UpAxisToYUp(UpAxis up) {
   return R;
 }
 
+absl::StatusOr<Eigen::Vector2d> ForwardYaw(const MeshOrientation& orientation) {
+  if (!orientation.forward.has_value()) return absl::InvalidArgumentError("no forward axis");
+  // The forward axis in client coordinates is +Y turned by the rotation that maps it to
+  // +Y, inverted; then into the Y-up frame.
+  const Eigen::Vector3d forward =
+      UpAxisToYUp(*orientation.forward).transpose() * Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d f = UpAxisToYUp(orientation.up) * forward;
+  if (std::abs(f.y()) > 0.5) {
+    return absl::InvalidArgumentError("the forward axis must be perpendicular to the up axis");
+  }
+  // A yaw t about +Y turns +Z into (sin t, 0, cos t).
+  return Eigen::Vector2d(f.z(), f.x());
+}
+
 absl::StatusOr<CanonicalFrame> FitCanonicalFrame(const Vertices& V, UpAxis up) {
   if (V.rows() == 0) return absl::InvalidArgumentError("cannot canonicalise an empty mesh");
   if (!V.allFinite()) {

@@ -13,6 +13,8 @@
 
 #include <Eigen/Core>
 
+#include <optional>
+
 #include "absl/status/statusor.h"
 #include "pipeline/geometry/mesh.h"
 
@@ -26,6 +28,17 @@ absl::StatusOr<UpAxis> ParseUpAxis(absl::string_view text);
 
 /// Rotation that maps `up` onto +Y.
 Eigen::Matrix3d UpAxisToYUp(UpAxis up);
+
+/// What a client says about a mesh's frame: which axis is up and, when it knows,
+/// which axis the character faces (its front; else the model estimates the facing).
+struct MeshOrientation {
+  UpAxis up = UpAxis::kPlusY;
+  std::optional<UpAxis> forward;
+};
+
+/// (cos, sin) of the yaw about +Y that turns +Z onto `orientation.forward` once the mesh
+/// is turned +Y up. InvalidArgument when forward is unset or not perpendicular to up.
+absl::StatusOr<Eigen::Vector2d> ForwardYaw(const MeshOrientation& orientation);
 
 struct CanonicalFrame {
   /// Client frame -> Y-up rotation.

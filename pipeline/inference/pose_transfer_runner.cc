@@ -61,12 +61,21 @@ auto CatchTorch(const char* what, F&& f) -> decltype(f()) {
 }  // namespace
 
 absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Mesh& mesh,
-                                                  UpAxis up, const MeshLimits& limits) {
+                                                  const MeshOrientation& orientation,
+                                                  const MeshLimits& limits) {
   PT_RETURN_IF_ERROR(mesh.Validate(limits));
-  PT_ASSIGN_OR_RETURN(CanonicalFrame frame, FitCanonicalFrame(mesh.V, up));
+  PT_ASSIGN_OR_RETURN(CanonicalFrame frame, FitCanonicalFrame(mesh.V, orientation.up));
+  std::optional<Eigen::Vector2d> yaw;
+  if (orientation.forward.has_value()) {
+    PT_ASSIGN_OR_RETURN(yaw, ForwardYaw(orientation));
+  }
   return CatchTorch("analysis", [&]() -> absl::StatusOr<AnalysisResult> {
     torch::NoGradGuard no_grad;
-    MeshAnalysis m = net->Analyze(PointsTensor(ToCanonical(mesh.V, frame)));
+    at::Tensor facing;  // undefined: estimated
+    if (yaw.has_value()) {
+      facing = at::tensor({static_cast<float>(yaw->x()), static_cast<float>(yaw->y())}).view({1, 2});
+    }
+    MeshAnalysis m = net->Analyze(PointsTensor(ToCanonical(mesh.V, frame)), facing);
     at::Tensor weights = net->Skin(m);
     AnalysisResult out;
     out.keypoints = FromCanonical(ToVertices(m.keypoints), frame).cast<double>();
@@ -106,9 +115,10 @@ absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net,
 absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net, const Mesh& source,
                                                  const Mesh& target,
                                                  const TransferOptions& options,
-                                                 const MeshLimits& limits) {
-  PT_ASSIGN_OR_RETURN(const AnalysisResult s, AnalyzeWithNetwork(net, source, UpAxis::kPlusY, limits));
-  PT_ASSIGN_OR_RETURN(const AnalysisResult t, AnalyzeWithNetwork(net, target, UpAxis::kPlusY, limits));
+                                                 const MeshLimits& limits,
+                                                 const MeshOrientation& orientation) {
+  PT_ASSIGN_OR_RETURN(const AnalysisResult s, AnalyzeWithNetwork(net, source, orientation, limits));
+  PT_ASSIGN_OR_RETURN(const AnalysisResult t, AnalyzeWithNetwork(net, target, orientation, limits));
   return TransferWithNetwork(net, *s.analysis, *t.analysis, options);
 }
 
@@ -146,9 +156,10 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   return std::unique_ptr<PoseTransferRunner>(new PoseTransferRunner(std::move(state)));
 }
 
-absl::StatusOr<AnalysisResult> PoseTransferRunner::Analyze(const Mesh& mesh, UpAxis up) const {
+absl::StatusOr<AnalysisResult> PoseTransferRunner::Analyze(const Mesh& mesh,
+                                                           const MeshOrientation& orientation) const {
   PoseTransferNet net = state_->model.net;
-  return AnalyzeWithNetwork(net, mesh, up, state_->options.limits);
+  return AnalyzeWithNetwork(net, mesh, orientation, state_->options.limits);
 }
 
 absl::StatusOr<RunnerResult> PoseTransferRunner::Transfer(const MeshAnalysisHandle& source,
@@ -159,9 +170,10 @@ absl::StatusOr<RunnerResult> PoseTransferRunner::Transfer(const MeshAnalysisHand
 }
 
 absl::StatusOr<RunnerResult> PoseTransferRunner::Transfer(const Mesh& source, const Mesh& target,
-                                                          const TransferOptions& options) const {
+                                                          const TransferOptions& options,
+                                                          const MeshOrientation& orientation) const {
   PoseTransferNet net = state_->model.net;
-  return TransferWithNetwork(net, source, target, options, state_->options.limits);
+  return TransferWithNetwork(net, source, target, options, state_->options.limits, orientation);
 }
 
 }  // namespace posetransfer::pipeline

@@ -62,18 +62,21 @@ class PoseTransferRunner {
   PoseTransferRunner(const PoseTransferRunner&) = delete;
   PoseTransferRunner& operator=(const PoseTransferRunner&) = delete;
 
-  /// Keypoints and skinning weights of `mesh` (its up axis `up`). InvalidArgument /
-  /// ResourceExhausted for meshes that fail Validate(), Internal if the networks fail.
-  absl::StatusOr<AnalysisResult> Analyze(const Mesh& mesh, UpAxis up) const;
+  /// Keypoints and skinning weights of `mesh` (its up axis and, when known, the axis it
+  /// faces: then the facing is not estimated). InvalidArgument / ResourceExhausted for
+  /// meshes that fail Validate() or a forward axis not perpendicular to up, Internal if
+  /// the networks fail.
+  absl::StatusOr<AnalysisResult> Analyze(const Mesh& mesh, const MeshOrientation& orientation) const;
 
   /// The analysed source in the analysed target's pose (both from this runner).
   absl::StatusOr<RunnerResult> Transfer(const MeshAnalysisHandle& source,
                                         const MeshAnalysisHandle& target,
                                         const TransferOptions& options) const;
 
-  /// Analyze both (+Y up), then Transfer.
+  /// Analyze both (in the same `orientation`), then Transfer.
   absl::StatusOr<RunnerResult> Transfer(const Mesh& source, const Mesh& target,
-                                        const TransferOptions& options) const;
+                                        const TransferOptions& options,
+                                        const MeshOrientation& orientation = {}) const;
 
   /// The skeleton's name (e.g. "humanoid-24") and joint names in column order.
   const std::string& tree() const;

@@ -9,10 +9,13 @@
 
 namespace posetransfer::pipeline {
 
-/// Validate()s `mesh` with `limits`, canonicalises it (+`up` in) and runs the keypoint,
-/// twist and skinning networks under NoGradGuard. The caller owns thread settings.
+/// Validate()s `mesh` with `limits`, canonicalises it (`orientation.up` in) and runs the
+/// keypoint, twist and skinning networks under NoGradGuard; a known forward axis replaces
+/// the facing estimate (InvalidArgument when it is not perpendicular to up). The caller
+/// owns thread settings.
 absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Mesh& mesh,
-                                                  UpAxis up, const MeshLimits& limits = {});
+                                                  const MeshOrientation& orientation,
+                                                  const MeshLimits& limits = {});
 
 /// IK, FK, LBS and refinement of two analyses made by `net`; output in the source's frame.
 absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net,
@@ -20,11 +23,12 @@ absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net,
                                                  const MeshAnalysisHandle& target,
                                                  const TransferOptions& options);
 
-/// Both steps for two +Y-up meshes.
+/// Both steps for two meshes in the same `orientation`.
 absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net, const Mesh& source,
                                                  const Mesh& target,
                                                  const TransferOptions& options,
-                                                 const MeshLimits& limits = {});
+                                                 const MeshLimits& limits = {},
+                                                 const MeshOrientation& orientation = {});
 
 }  // namespace posetransfer::pipeline
 

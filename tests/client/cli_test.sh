@@ -102,6 +102,8 @@ expect_code 2 cli transfer "$src" "$tgt" -o "$work/x.obj" --weights "$work/w.txt
 expect_code 2 cli analyze "$src" -o "$work/x.obj"
 expect_code 2 cli motion "$src" "$tgt" -o "$work/m2" --batch 0
 expect_code 2 cli transfer "$src" "$tgt" -o "$work/x.obj" --up sideways
+expect_code 2 cli transfer "$src" "$tgt" -o "$work/x.obj" --forward +y   # along up
+expect_code 0 cli transfer "$src" "$tgt" -o "$work/forward.obj" --forward +z
 expect_code 3 cli transfer "$work/missing.obj" "$tgt" -o "$work/x.obj"
 printf 'not a mesh\n' > "$work/bad.obj"
 expect_code 3 cli transfer "$work/bad.obj" "$tgt" -o "$work/x.obj"

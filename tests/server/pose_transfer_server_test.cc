@@ -11,6 +11,7 @@
 #include <fstream>
 #include <thread>
 
+#include <Eigen/Geometry>
 #include <gmock/gmock.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
@@ -198,6 +199,45 @@ TEST_F(ServerTest, RotationsPoseTheSourceSkeletonIntoTheResult) {
     const Eigen::Matrix3f L_j = G_p.transpose() * rotation(response.rotations().global(), j);
     EXPECT_TRUE(L_j.isApprox(rotation(response.rotations().local(), j), 1e-4f)) << "joint " << j;
   }
+}
+
+// A known forward axis replaces the facing estimate: the same character turned 90 degrees
+// about +Y and said to face +X gets the turned keypoints of the +Z-facing original.
+TEST_F(ServerTest, ForwardAxisMakesAnalysisFollowTheTurn) {
+  Start();
+  const pipeline::Mesh mesh = Body(2);
+  pipeline::Mesh turned = mesh;
+  const Eigen::Matrix3f R = Eigen::AngleAxisf(M_PI / 2, Eigen::Vector3f::UnitY()).toRotationMatrix();
+  turned.V = mesh.V * R.transpose();  // +Z -> +X
+  const auto analyze = [&](const pipeline::Mesh& m, v1::UpAxis forward, v1::AnalyzeResponse* out) {
+    v1::AnalyzeRequest request;
+    *request.mutable_mesh() = ProtoMesh(Draco(m));
+    request.mutable_mesh()->set_forward_axis(forward);
+    grpc::ClientContext context;
+    return stub_->Analyze(&context, request, out);
+  };
+  v1::AnalyzeResponse a, b;
+  ASSERT_TRUE(analyze(mesh, v1::UP_AXIS_PLUS_Z, &a).ok());
+  ASSERT_TRUE(analyze(turned, v1::UP_AXIS_PLUS_X, &b).ok());
+  ASSERT_EQ(a.keypoints().positions_size(), b.keypoints().positions_size());
+  for (int j = 0; j < a.keypoints().positions_size() / 3; ++j) {
+    const Eigen::Vector3f pa(a.keypoints().positions().data() + 3 * j);
+    const Eigen::Vector3f pb(b.keypoints().positions().data() + 3 * j);
+    EXPECT_LT((R * pa - pb).norm(), 1e-3f) << "joint " << j;
+  }
+  // The hint is what decides: the same mesh said to face -Z gets other keypoints.
+  v1::AnalyzeResponse back;
+  ASSERT_TRUE(analyze(mesh, v1::UP_AXIS_MINUS_Z, &back).ok());
+  float moved = 0;
+  for (int i = 0; i < a.keypoints().positions_size(); ++i) {
+    moved = std::max(moved, std::abs(a.keypoints().positions(i) - back.keypoints().positions(i)));
+  }
+  EXPECT_GT(moved, 1e-3f);
+  // Forward along up is refused, naming the field.
+  v1::AnalyzeResponse c;
+  const grpc::Status s = analyze(mesh, v1::UP_AXIS_MINUS_Y, &c);
+  EXPECT_EQ(s.error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(BadField(s), "mesh.forward_axis");
 }
 
 TEST_F(ServerTest, DenseWeightsAndRepeatedSourcesHitTheCache) {

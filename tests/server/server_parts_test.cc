@@ -35,11 +35,12 @@ TEST(AnalysisCache, EvictsLeastRecentlyUsed) {
 }
 
 TEST(AnalysisCache, KeyDependsOnContentModelAndAxis) {
-  const std::string k = AnalysisCache::Key("m", 1, 0, "bytes");
-  EXPECT_EQ(k, AnalysisCache::Key("m", 1, 0, "bytes"));
-  EXPECT_NE(k, AnalysisCache::Key("m", 2, 0, "bytes"));
-  EXPECT_NE(k, AnalysisCache::Key("m", 1, 2, "bytes"));
-  EXPECT_NE(k, AnalysisCache::Key("m", 1, 0, "bytez"));
+  const std::string k = AnalysisCache::Key("m", 1, 0, 0, "bytes");
+  EXPECT_EQ(k, AnalysisCache::Key("m", 1, 0, 0, "bytes"));
+  EXPECT_NE(k, AnalysisCache::Key("m", 2, 0, 0, "bytes"));
+  EXPECT_NE(k, AnalysisCache::Key("m", 1, 0, 2, "bytes"));
+  EXPECT_NE(k, AnalysisCache::Key("m", 1, 2, 0, "bytes"));
+  EXPECT_NE(k, AnalysisCache::Key("m", 1, 0, 0, "bytez"));
   AnalysisCache off(0);
   off.Insert(k, Analysis(1));
   EXPECT_EQ(off.Find(k), nullptr);

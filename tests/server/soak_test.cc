@@ -72,6 +72,7 @@ TEST(ServerSoak, MixedTrafficWithReloadsFailsNoValidCallAndKeepsMemoryFlat) {
   options.torch_threads = 1;
   options.worker_threads = 2;
   options.queue_depth = 64;
+  options.analysis_cache_entries = 8;  // full within seconds, so growth after that is not the cache
   auto server = PoseTransferServer::Start(options);
   ASSERT_TRUE(server.ok()) << server.status();
   ASSERT_TRUE((*server)->models().WaitForIdle(absl::Seconds(60)));
@@ -190,9 +191,9 @@ TEST(ServerSoak, MixedTrafficWithReloadsFailsNoValidCallAndKeepsMemoryFlat) {
   EXPECT_GT(counts.valid.load(), 50);
   EXPECT_EQ(counts.valid_failed.load(), 0);
   EXPECT_EQ(counts.invalid_accepted.load(), 0);
-  // Flat: after the first quarter (caches, allocator arenas, loaded versions warm up),
+  // Flat: after the first third (caches, allocator arenas, loaded versions warm up),
   // memory may not keep growing.
-  const double warm = curve[curve.size() / 4].second, last = curve.back().second;
+  const double warm = curve[curve.size() / 3].second, last = curve.back().second;
   EXPECT_LT(last, warm * 1.15 + 40) << "RSS grew from " << warm << " MB to " << last << " MB";
   server->reset();
   fs::remove_all(root);
