@@ -2,7 +2,8 @@
 # Builds the Dockerfile with podman (no Docker engine, no registry: the debian:bookworm
 # base image comes from debootstrap) and tests the container on loopback: health (from
 # the host and the image's HEALTHCHECK), a transfer with the host's CLI, /metrics, a new
-# model version copied into the mounted volume and served (hot reload), and SIGTERM
+# model version copied into the mounted volume and served (hot reload), a version trained
+# by the trainer in a second container on the same volume and served, and SIGTERM
 # draining an in-flight motion before the server exits 0. Run as root on Debian 12.
 #   deploy/container-test.sh BIN_DIR    (BIN_DIR holds the host's posetransfer CLI)
 # WORK (default /var/tmp/posetransfer-container) keeps podman's storage, so the base image
@@ -132,6 +133,22 @@ cli models | grep -qP "^humanoid/2\tAVAILABLE" || fail "humanoid/2 was not loade
 cli transfer "$root/samples/humanoid_src.obj" "$root/samples/humanoid_tgt.obj" -o "$out/v2.obj" \
   | grep -q "model humanoid/2" || fail "humanoid/2 does not serve"
 say "hot reload: humanoid/2 serves"
+
+# The compose file's trainer service: the same image as the trainer, in a second container
+# sharing the volume, publishes humanoid/3 (quick preset); the server loads it.
+trainer="${NAME}-trainer"
+podman rm -f "$trainer" > /dev/null 2>&1 || true
+podman run --rm --name "$trainer" -v "$VOLUME:/models" --entrypoint /bin/sh "$IMAGE" -c \
+  "posetransfer-synth --out /work/data --preset small > /dev/null && posetransfer-train \
+   --data /work/data --species humanoid --preset quick --model_root /models --name humanoid \
+   --work_dir /work/train" > "$WORK/trainer.log" 2>&1 || { tail -20 "$WORK/trainer.log"; fail "the trainer"; }
+for _ in $(seq 1 120); do
+  cli models 2> /dev/null | grep -qP "^humanoid/3\tAVAILABLE" && break
+  sleep 1
+done
+cli transfer "$root/samples/humanoid_src.obj" "$root/samples/humanoid_tgt.obj" -o "$out/v3.obj" \
+  | grep -q "model humanoid/3" || fail "the trained humanoid/3 does not serve"
+say "trainer container published humanoid/3 and it serves"
 
 # Drain: SIGTERM while a 40-frame motion is running; it completes and the server exits 0.
 targets=()
