@@ -5,7 +5,7 @@ target_include_directories(posetransfer_client_files PUBLIC ${PROJECT_SOURCE_DIR
 target_link_libraries(posetransfer_client_files PUBLIC posetransfer_codec posetransfer_common
   Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format)
 
-add_library(posetransfer_client STATIC analyze_command.cc input_mesh.cc motion_command.cc
+add_library(posetransfer_client STATIC analyze_command.cc cli_options.cc input_mesh.cc motion_command.cc
   pose_sources.cc response_conversion.cc result_writer.cc server_commands.cc
   server_connection.cc transfer_command.cc)
 target_link_libraries(posetransfer_client PUBLIC posetransfer_client_files posetransfer_proto

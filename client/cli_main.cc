@@ -41,11 +41,6 @@ ABSL_FLAG(std::string, token_file, "",
 
 namespace posetransfer::client {
 
-int Fail(int code, const std::string& message) {
-  std::fprintf(stderr, "posetransfer: %s\n", message.c_str());
-  return code;
-}
-
 namespace {
 
 struct Command {
