@@ -1,4 +1,4 @@
-add_library(posetransfer_testing STATIC testing/test_meshes.cc)
+add_library(posetransfer_testing STATIC testing/temp_paths.cc testing/test_meshes.cc)
 target_include_directories(posetransfer_testing PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(posetransfer_testing PRIVATE
   POSETRANSFER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -22,6 +22,7 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "pipeline/codec/draco_codec.h"
 #include "posetransfer/v1/posetransfer.grpc.pb.h"
+#include "tests/testing/temp_paths.h"
 #include "tests/testing/test_meshes.h"
 #include "tests/testing/test_models.h"
 
@@ -74,10 +75,7 @@ std::string BadField(const grpc::Status& status) {
 class ServerTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = (fs::temp_directory_path() /
-             ("pt_server_" + std::to_string(::getpid()) + "_" +
-              ::testing::UnitTest::GetInstance()->current_test_info()->name()))
-                .string();
+    root_ = testing::TestTempPath("server");
     fs::remove_all(root_);
     ASSERT_TRUE(testing::PublishTinyModel(root_, "humanoid").ok());
   }

@@ -19,6 +19,7 @@
 #include "server/pose_transfer_server.h"
 #include "server/token_authenticator.h"
 #include "tests/testing/status_matchers.h"
+#include "tests/testing/temp_paths.h"
 #include "tests/testing/test_models.h"
 
 namespace posetransfer::server {
@@ -32,7 +33,7 @@ constexpr char kOtherToken[] = "second-token-0123456789abcdef";
 
 std::string CertDir() {
   static const std::string* dir = [] {
-    auto* d = new std::string((fs::temp_directory_path() / ("pt_certs_" + std::to_string(::getpid()))).string());
+    auto* d = new std::string(testing::ProcessTempPath("certs"));
     const std::string command =
         absl::StrCat(POSETRANSFER_SOURCE_DIR, "/tests/testing/make_test_certs.sh ", *d);
     EXPECT_EQ(std::system(command.c_str()), 0) << command;
@@ -52,10 +53,7 @@ void WriteFile(const std::string& path, const std::string& text) {
 class SecurityTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = (fs::temp_directory_path() /
-             ("pt_security_" + std::to_string(::getpid()) + "_" +
-              ::testing::UnitTest::GetInstance()->current_test_info()->name()))
-                .string();
+    root_ = testing::TestTempPath("security");
     fs::remove_all(root_);
     ASSERT_TRUE(testing::PublishTinyModel(root_ + "/models", "humanoid").ok());
     tokens_ = root_ + "/tokens.txt";
@@ -201,7 +199,7 @@ TEST_F(SecurityTest, TokensWorkOverLoopbackPlaintextAndHealthCanBePrivate) {
 
 // The processor itself: public prefixes, the consumed header, reload keeping old tokens.
 TEST(TokenAuthenticator, ChecksTokensAndPublicMethods) {
-  const std::string file = (fs::temp_directory_path() / ("pt_tokens_" + std::to_string(::getpid()))).string();
+  const std::string file = testing::ProcessTempPath("tokens");
   WriteFile(file, "short\n");
   EXPECT_THAT(TokenAuthenticator::Create({file}).status(),
               testing::StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("line 1")));

@@ -19,6 +19,7 @@
 #include "pipeline/codec/draco_codec.h"
 #include "posetransfer/v1/posetransfer.grpc.pb.h"
 #include "server/pose_transfer_server.h"
+#include "tests/testing/temp_paths.h"
 #include "tests/testing/test_meshes.h"
 #include "tests/testing/test_models.h"
 
@@ -60,7 +61,7 @@ struct Counts {
 TEST(ServerSoak, MixedTrafficWithReloadsFailsNoValidCallAndKeepsMemoryFlat) {
   const char* env = std::getenv("POSETRANSFER_SOAK_SECONDS");
   const int seconds = env ? std::max(10, std::atoi(env)) : 60;
-  const std::string root = (fs::temp_directory_path() / ("pt_soak_" + std::to_string(::getpid()))).string();
+  const std::string root = testing::ProcessTempPath("soak");
   fs::remove_all(root);
   ASSERT_TRUE(testing::PublishTinyModel(root, "humanoid").ok());
 
