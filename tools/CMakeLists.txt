@@ -14,6 +14,6 @@ endif()
 
 if(POSETRANSFER_WITH_TORCH)
   add_executable(posetransfer-train train_main.cc)
-  target_link_libraries(posetransfer-train PRIVATE posetransfer_train absl::flags
-    absl::flags_parse)
+  target_link_libraries(posetransfer-train PRIVATE posetransfer_train posetransfer_common
+    nlohmann_json::nlohmann_json absl::flags absl::flags_parse absl::flags_reflection absl::strings)
 endif()

@@ -4,16 +4,25 @@
 //   posetransfer-train --data out/demo/data --species humanoid --preset default
 //                      [--model_root models] [--name humanoid] [--steps N] [--seed N]
 // Killed runs resume from WORK_DIR/checkpoint.pt when started again with the same flags.
+// --config FILE: a JSON object of these flags' names and values (e.g. {"preset": "quick",
+// "steps": 500}); flags given on the command line override it.
 // Data-parallel: start one process per rank with --world_size W --rank R (or torchrun's
 // WORLD_SIZE / RANK / MASTER_ADDR / MASTER_PORT), all with the same flags and work dir.
 #include <cstdio>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "absl/flags/flag.h"
 #include "absl/flags/parse.h"
+#include "absl/flags/reflection.h"
 #include "absl/flags/usage.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "pipeline/common/file_io.h"
 #include "pipeline/train/trainer.h"
 
+ABSL_FLAG(std::string, config, "", "JSON file of settings (flag names -> values); flags override it.");
 ABSL_FLAG(std::string, data, "", "posetransfer-synth data set (required).");
 ABSL_FLAG(std::string, species, "humanoid", "humanoid or quadruped.");
 ABSL_FLAG(std::string, preset, "default", "quick (minutes, for tests) or default.");
@@ -33,8 +42,48 @@ ABSL_FLAG(int, rank, 0, "This process's rank (or RANK).");
 ABSL_FLAG(std::string, master_addr, "127.0.0.1", "Rank 0's address (or MASTER_ADDR).");
 ABSL_FLAG(int, master_port, 29500, "Rank 0's rendezvous port (or MASTER_PORT).");
 
+namespace {
+
+// Sets the flags named in the --config file (found in argv before parsing), so that the
+// command line, parsed afterwards, overrides them.
+absl::Status ApplyConfigFile(int argc, char** argv) {
+  std::string path;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (absl::StartsWith(arg, "--config=")) path = arg.substr(9);
+    if (arg == "--config" && i + 1 < argc) path = argv[i + 1];
+  }
+  if (path.empty()) return absl::OkStatus();
+  absl::StatusOr<std::string> text = posetransfer::pipeline::ReadFileBytes(path, 1 << 20);
+  if (!text.ok()) return text.status();
+  const nlohmann::json settings = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
+  if (!settings.is_object()) return absl::InvalidArgumentError(absl::StrCat(path, ": not a JSON object"));
+  for (const auto& [key, value] : settings.items()) {
+    absl::CommandLineFlag* flag = key == "config" ? nullptr : absl::FindCommandLineFlag(key);
+    if (flag == nullptr) return absl::InvalidArgumentError(absl::StrCat(path, ": unknown setting '", key, "'"));
+    std::string as_text, error;
+    if (value.is_string()) {
+      as_text = value.get<std::string>();
+    } else if (value.is_number() || value.is_boolean()) {
+      as_text = value.dump();
+    } else {
+      return absl::InvalidArgumentError(absl::StrCat(path, ": '", key, "' must be a string, number or boolean"));
+    }
+    if (!flag->ParseFrom(as_text, &error)) {
+      return absl::InvalidArgumentError(absl::StrCat(path, ": '", key, "': ", error));
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   absl::SetProgramUsageMessage("Trains and publishes a pose-transfer model.");
+  if (const absl::Status s = ApplyConfigFile(argc, argv); !s.ok()) {
+    std::fprintf(stderr, "posetransfer-train: --config %s\n", std::string(s.message()).c_str());
+    return 2;
+  }
   absl::ParseCommandLine(argc, argv);
   auto config = posetransfer::pipeline::PresetConfig(absl::GetFlag(FLAGS_preset));
   if (!config.ok()) {

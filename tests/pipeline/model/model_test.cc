@@ -5,6 +5,7 @@
 #include <random>
 
 #include <ATen/ATen.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <torch/nn.h>
 #include <torch/optim/sgd.h>
@@ -24,6 +25,8 @@
 #include "pipeline/train/losses.h"
 #include "pipeline/train/trainer.h"
 #include "pipeline/train/training_set.h"
+#include "absl/strings/str_cat.h"
+#include "pipeline/common/file_io.h"
 #include "tests/testing/status_matchers.h"
 
 namespace posetransfer::pipeline {
@@ -281,6 +284,27 @@ TEST(Trainer, QuickPresetBeatsTheSourceBaseline) {
 // Two Gloo ranks on loopback, each with half of the global batch, end with the same
 // parameters as one process with the whole batch (both phases: facing warm-up and the
 // full model).
+// posetransfer-train --config: the file sets the run, a flag on the command line wins,
+// and a bad file is refused before anything runs.
+TEST(Trainer, ConfigFileSetsTheRunAndFlagsOverrideIt) {
+  const std::string root = TempDir("config");
+  ASSERT_TRUE(GenerateSmallDataset(root + "/data").ok());
+  const std::string config = root + "/train.json";
+  ASSERT_TRUE(WriteFileAtomically(config, absl::StrCat(R"({"data": ")", root, R"(/data", "preset": "quick",
+      "facing_steps": 1, "steps": 2, "batch": 2, "threads": 1, "seed": 4,
+      "model_root": ")", root, R"(/models", "name": "from_file", "work_dir": ")", root, R"(/work"})"))
+                  .ok());
+  const std::string binary = POSETRANSFER_TRAIN_BINARY;
+  ASSERT_EQ(std::system((binary + " --config " + config + " --name from_flag > /dev/null 2>&1").c_str()), 0);
+  PT_ASSERT_OK_AND_ASSIGN(const LoadedModel model, LoadModelVersion(root + "/models/from_flag/1"));
+  EXPECT_THAT(model.manifest_json, ::testing::ContainsRegex("\"steps\": ?3[,}[:space:]]"));
+  EXPECT_FALSE(std::filesystem::exists(root + "/models/from_file"));
+  ASSERT_TRUE(WriteFileAtomically(config, R"({"stepz": 2})").ok());
+  const int refused = std::system((binary + " --config " + config + " > /dev/null 2>&1").c_str());
+  EXPECT_EQ(WEXITSTATUS(refused), 2);
+  std::filesystem::remove_all(root);
+}
+
 TEST(Trainer, TwoGlooRanksMatchOneProcessWithTheCombinedBatch) {
   const std::string root = TempDir("ddp");
   ASSERT_TRUE(GenerateSmallDataset(root + "/data").ok());
