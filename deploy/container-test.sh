@@ -95,11 +95,12 @@ podman volume create "$VOLUME" > /dev/null
 cleanup() {
   podman logs "$NAME" > "$WORK/server.log" 2>&1 || true
   podman rm -f -t 3 "$NAME" > /dev/null 2>&1 || true
-  podman volume rm -f "$VOLUME" > /dev/null 2>&1 || true
+  podman volume rm -f "$VOLUME" "$VOLUME-work" > /dev/null 2>&1 || true
 }
 trap cleanup EXIT
-podman run -d --name "$NAME" -p "127.0.0.1:$GRPC_PORT:50051" -p "127.0.0.1:$METRICS_PORT:9090" \
-  -v "$VOLUME:/models" "$IMAGE" > /dev/null
+# A read-only root file system, as the Kubernetes manifests run it.
+podman run -d --read-only --name "$NAME" -p "127.0.0.1:$GRPC_PORT:50051" \
+  -p "127.0.0.1:$METRICS_PORT:9090" -v "$VOLUME:/models" "$IMAGE" > /dev/null
 cli() { "$bin/posetransfer" --server "127.0.0.1:$GRPC_PORT" "$@"; }
 
 # Health from the host, then the image's own HEALTHCHECK.
@@ -138,7 +139,9 @@ say "hot reload: humanoid/2 serves"
 # sharing the volume, publishes humanoid/3 (quick preset); the server loads it.
 trainer="${NAME}-trainer"
 podman rm -f "$trainer" > /dev/null 2>&1 || true
-podman run --rm --name "$trainer" -v "$VOLUME:/models" --entrypoint /bin/sh "$IMAGE" -c \
+podman volume rm -f "$VOLUME-work" > /dev/null 2>&1 || true
+podman run --rm --read-only --name "$trainer" -v "$VOLUME:/models" -v "$VOLUME-work:/work" \
+  --entrypoint /bin/sh "$IMAGE" -c \
   "posetransfer-synth --out /work/data --preset small > /dev/null && posetransfer-train \
    --data /work/data --species humanoid --preset quick --model_root /models --name humanoid \
    --work_dir /work/train" > "$WORK/trainer.log" 2>&1 || { tail -20 "$WORK/trainer.log"; fail "the trainer"; }
