@@ -177,19 +177,13 @@ int Main(int argc, char** argv) {
   args.erase(args.begin());
   absl::StatusOr<pipeline::UpAxis> up = pipeline::ParseUpAxis(absl::GetFlag(FLAGS_up));
   if (!up.ok()) return Fail(kUsage, absl::StrCat("--up: ", up.status().message()));
-  std::optional<pipeline::UpAxis> forward;
-  if (const std::string text = absl::GetFlag(FLAGS_forward); !text.empty()) {
-    absl::StatusOr<pipeline::UpAxis> parsed = pipeline::ParseUpAxis(text);
-    if (!parsed.ok()) return Fail(kUsage, absl::StrCat("--forward: ", parsed.status().message()));
-    if (absl::Status s = pipeline::ForwardYaw({*up, *parsed}).status(); !s.ok()) {
-      return Fail(kUsage, absl::StrCat("--forward: ", s.message()));
-    }
-    forward = *parsed;
-  }
+  absl::StatusOr<std::optional<pipeline::UpAxis>> forward =
+      pipeline::ParseForwardAxis(absl::GetFlag(FLAGS_forward), *up);
+  if (!forward.ok()) return Fail(kUsage, absl::StrCat("--forward: ", forward.status().message()));
   absl::StatusOr<std::string> token = Token();
   if (!token.ok()) return Fail(kFile, std::string(token.status().message()));
   CliOptions options = OptionsFromFlags(*up, *std::move(token));
-  options.forward = forward;
+  options.forward = *forward;
   return command->run(options, args);
 }
 

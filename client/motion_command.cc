@@ -90,7 +90,7 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
   }
   request.mutable_options()->set_keep_source_orientation(o.keep_orientation);
   BvhRecorder bvh{pipeline::UpAxisToYUp(o.up)};
-  std::optional<v1::SkinningWeights> weights;  // for the predicted rig of new glTF frames
+  std::optional<pipeline::AttributeValues> weights;  // dense, for the rig of new glTF frames
   const int total = static_cast<int>(poses->size());
   const int digits = std::max<int>(4, static_cast<int>(std::to_string(total - 1).size()));
   std::string model;
@@ -119,9 +119,14 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
       if (!deformed.ok() || deformed->mesh.num_vertices() != source->mesh.num_vertices()) {
         return Fail(kRefused, "the server's answer does not match the source mesh");
       }
-      if (frame.has_weights()) weights = frame.weights();
+      const bool new_gltf = pipeline::IsGltfPath(ext) && !source->scene.has_value();
+      if (new_gltf && frame.has_weights() && !weights.has_value()) {  // frame 0 of each call carries them
+        absl::StatusOr<pipeline::AttributeValues> dense = DenseWeights(frame.weights());
+        if (!dense.ok()) return Fail(kRefused, absl::StrCat("the server's weights: ", dense.status().message()));
+        weights = *std::move(dense);
+      }
       std::optional<pipeline::GltfRig> rig;
-      if (pipeline::IsGltfPath(ext) && !source->scene.has_value() && weights.has_value()) {
+      if (new_gltf && weights.has_value()) {
         absl::StatusOr<pipeline::GltfRig> r = RigFromResponse(frame.result_keypoints(), *weights);
         if (!r.ok()) return Fail(kRefused, absl::StrCat("the server's rig: ", r.status().message()));
         rig = *std::move(r);

@@ -44,20 +44,25 @@ std::vector<Eigen::Matrix3d> RotationMatrices(const google::protobuf::RepeatedFi
 }
 
 absl::StatusOr<pipeline::GltfRig> RigFromResponse(const v1::Keypoints& keypoints,
-                                                  const v1::SkinningWeights& weights) {
+                                                  const pipeline::AttributeValues& weights) {
   pipeline::GltfRig rig;
   rig.joint_names.assign(keypoints.joint_names().begin(), keypoints.joint_names().end());
   rig.parents.assign(keypoints.parents().begin(), keypoints.parents().end());
   absl::StatusOr<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> joints = KeypointPositions(keypoints);
   if (!joints.ok()) return joints.status();
   rig.joints = joints->cast<float>();
-  absl::StatusOr<pipeline::AttributeValues> W = DenseWeights(weights);
-  if (!W.ok()) return W.status();
-  rig.weights = *std::move(W);
+  rig.weights = weights;
   if (rig.parents.size() != rig.joint_names.size() || rig.weights.cols() != rig.joints.rows()) {
     return absl::InvalidArgumentError("the server's skeleton and weights do not match");
   }
   return rig;
+}
+
+absl::StatusOr<pipeline::GltfRig> RigFromResponse(const v1::Keypoints& keypoints,
+                                                  const v1::SkinningWeights& weights) {
+  absl::StatusOr<pipeline::AttributeValues> W = DenseWeights(weights);
+  if (!W.ok()) return W.status();
+  return RigFromResponse(keypoints, *W);
 }
 
 }  // namespace posetransfer::client

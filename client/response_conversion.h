@@ -24,7 +24,11 @@ absl::StatusOr<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> Keypoi
 /// The K 3 x 3 row-major rotations of one JointRotations field (`local` or `global`).
 std::vector<Eigen::Matrix3d> RotationMatrices(const google::protobuf::RepeatedField<float>& r);
 
-/// A rig from the server's keypoints (with parents) and weights of one mesh.
+/// A rig from the server's keypoints (with parents) and the #V by K weights of one mesh
+/// (DenseWeights); InvalidArgument when they do not match.
+absl::StatusOr<pipeline::GltfRig> RigFromResponse(const v1::Keypoints& keypoints,
+                                                  const pipeline::AttributeValues& weights);
+/// The same from the weights message.
 absl::StatusOr<pipeline::GltfRig> RigFromResponse(const v1::Keypoints& keypoints,
                                                   const v1::SkinningWeights& weights);
 

@@ -51,10 +51,18 @@ int RunTransfer(const CliOptions& o, const std::vector<std::string>& args) {
   if (!deformed.ok() || deformed->mesh.num_vertices() != source->mesh.num_vertices()) {
     return Fail(kRefused, "the server's answer does not match the source mesh");
   }
-  // A new glTF file carries the predicted rig, posed like the result.
+  // A new glTF file carries the predicted rig, posed like the result; the weights are
+  // made dense once for it and for --weights.
+  const bool new_gltf = pipeline::IsGltfPath(o.out) && !source->scene.has_value();
+  pipeline::AttributeValues W;
+  if (new_gltf || !o.weights.empty()) {
+    absl::StatusOr<pipeline::AttributeValues> dense = DenseWeights(response.weights());
+    if (!dense.ok()) return Fail(kRefused, absl::StrCat("the server's weights: ", dense.status().message()));
+    W = *std::move(dense);
+  }
   std::optional<pipeline::GltfRig> rig;
-  if (pipeline::IsGltfPath(o.out) && !source->scene.has_value()) {
-    absl::StatusOr<pipeline::GltfRig> r = RigFromResponse(response.result_keypoints(), response.weights());
+  if (new_gltf) {
+    absl::StatusOr<pipeline::GltfRig> r = RigFromResponse(response.result_keypoints(), W);
     if (!r.ok()) return Fail(kRefused, absl::StrCat("the server's rig: ", r.status().message()));
     rig = *std::move(r);
   }
@@ -62,11 +70,9 @@ int RunTransfer(const CliOptions& o, const std::vector<std::string>& args) {
     return Fail(kFile, absl::StrCat(o.out, ": ", s.message()));
   }
   if (!o.weights.empty()) {
-    absl::StatusOr<pipeline::AttributeValues> W = DenseWeights(response.weights());
-    if (!W.ok()) return Fail(kRefused, absl::StrCat("the server's weights: ", W.status().message()));
     const std::vector<std::string> names(response.weights().joint_names().begin(),
                                          response.weights().joint_names().end());
-    if (absl::Status s = WriteWeightsFile(o.weights, names, *W); !s.ok()) {
+    if (absl::Status s = WriteWeightsFile(o.weights, names, W); !s.ok()) {
       return Fail(kFile, absl::StrCat(o.weights, ": ", s.message()));
     }
   }

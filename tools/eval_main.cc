@@ -74,28 +74,23 @@ absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
   return pipeline::PoseTransferRunner::Load(absl::GetFlag(FLAGS_model), {});
 }
 
-// +Y up, and the facing of --forward when given (checked in main).
-pipeline::MeshOrientation Orientation() {
-  pipeline::MeshOrientation o;
-  if (const std::string f = absl::GetFlag(FLAGS_forward); !f.empty()) o.forward = *pipeline::ParseUpAxis(f);
-  return o;
-}
-
-pipeline::TransferMethod ModelMethod(const pipeline::PoseTransferRunner* runner) {
-  return [runner](const pipeline::PairInputs& in)
+// `orientation`: +Y up, and the facing of --forward when given.
+pipeline::TransferMethod ModelMethod(const pipeline::PoseTransferRunner* runner,
+                                     const pipeline::MeshOrientation& orientation) {
+  return [runner, orientation](const pipeline::PairInputs& in)
              -> absl::StatusOr<pipeline::TransferOutput> {
     if (in.tree->name() != runner->tree()) {
       return absl::FailedPreconditionError(absl::StrCat(
           "the model is for ", runner->tree(), ", the pair is ", in.tree->name()));
     }
     absl::StatusOr<pipeline::RunnerResult> r =
-        runner->Transfer(in.source.mesh, in.target.mesh, {}, Orientation());
+        runner->Transfer(in.source.mesh, in.target.mesh, {}, orientation);
     if (!r.ok()) return r.status();
     return pipeline::TransferOutput{r->V, r->result_keypoints, r->weights};
   };
 }
 
-int ScoreTriplets(const std::string& dir) {
+int ScoreTriplets(const std::string& dir, const pipeline::MeshOrientation& orientation) {
   std::unique_ptr<pipeline::PoseTransferRunner> runner;
   if (!absl::GetFlag(FLAGS_model).empty()) {
     auto loaded = LoadRunner();
@@ -121,7 +116,7 @@ int ScoreTriplets(const std::string& dir) {
     absl::Status status = !scored.ok() ? scored.status() : truth.status();
     if (status.ok() && runner != nullptr) {
       auto target = pipeline::ReadMeshFile(absl::StrCat(dir, "/", id, "_tgt.obj"));
-      auto result = target.ok() ? runner->Transfer(scored->mesh, target->mesh, {}, Orientation())
+      auto result = target.ok() ? runner->Transfer(scored->mesh, target->mesh, {}, orientation)
                                 : absl::StatusOr<pipeline::RunnerResult>(target.status());
       status = result.status();
       if (status.ok()) {
@@ -161,16 +156,14 @@ int ScoreTriplets(const std::string& dir) {
 
 int Run() {
   at::set_num_threads(1);
-  if (const std::string f = absl::GetFlag(FLAGS_forward); !f.empty()) {
-    const absl::StatusOr<pipeline::UpAxis> forward = pipeline::ParseUpAxis(f);
-    const absl::Status s = forward.ok() ? pipeline::ForwardYaw({pipeline::UpAxis::kPlusY, *forward}).status()
-                                        : forward.status();
-    if (!s.ok()) {
-      std::fprintf(stderr, "--forward: %s\n", std::string(s.message()).c_str());
-      return 2;
-    }
+  absl::StatusOr<std::optional<pipeline::UpAxis>> forward =
+      pipeline::ParseForwardAxis(absl::GetFlag(FLAGS_forward), pipeline::UpAxis::kPlusY);
+  if (!forward.ok()) {
+    std::fprintf(stderr, "--forward: %s\n", std::string(forward.status().message()).c_str());
+    return 2;
   }
-  if (!absl::GetFlag(FLAGS_triplets).empty()) return ScoreTriplets(absl::GetFlag(FLAGS_triplets));
+  const pipeline::MeshOrientation orientation{pipeline::UpAxis::kPlusY, *forward};
+  if (!absl::GetFlag(FLAGS_triplets).empty()) return ScoreTriplets(absl::GetFlag(FLAGS_triplets), orientation);
   const std::string root = absl::GetFlag(FLAGS_data);
   if (root.empty()) {
     std::fprintf(stderr, "give --data (a posetransfer-synth folder) or --triplets DIR\n");
@@ -185,7 +178,7 @@ int Run() {
       return 3;
     }
     runner = std::move(*loaded);
-    method = ModelMethod(runner.get());
+    method = ModelMethod(runner.get(), orientation);
   } else {
     method = pipeline::BuiltinMethod(absl::GetFlag(FLAGS_method));
   }

@@ -59,6 +59,14 @@ absl::StatusOr<Eigen::Vector2d> ForwardYaw(const MeshOrientation& orientation) {
   return Eigen::Vector2d(f.z(), f.x());
 }
 
+absl::StatusOr<std::optional<UpAxis>> ParseForwardAxis(absl::string_view text, UpAxis up) {
+  if (text.empty()) return std::optional<UpAxis>();
+  absl::StatusOr<UpAxis> forward = ParseUpAxis(text);
+  if (!forward.ok()) return forward.status();
+  if (absl::Status s = ForwardYaw({up, *forward}).status(); !s.ok()) return s;
+  return std::optional<UpAxis>(*forward);
+}
+
 absl::StatusOr<CanonicalFrame> FitCanonicalFrame(const Vertices& V, UpAxis up) {
   if (V.rows() == 0) return absl::InvalidArgumentError("cannot canonicalise an empty mesh");
   if (!V.allFinite()) {

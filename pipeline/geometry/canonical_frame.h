@@ -40,6 +40,11 @@ struct MeshOrientation {
 /// is turned +Y up. InvalidArgument when forward is unset or not perpendicular to up.
 absl::StatusOr<Eigen::Vector2d> ForwardYaw(const MeshOrientation& orientation);
 
+/// A forward axis given as text ("+z", ...) for meshes whose up axis is `up`: nullopt for
+/// "" (estimate the facing); InvalidArgument for unknown text or an axis not
+/// perpendicular to up.
+absl::StatusOr<std::optional<UpAxis>> ParseForwardAxis(absl::string_view text, UpAxis up);
+
 struct CanonicalFrame {
   /// Client frame -> Y-up rotation.
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();

@@ -81,5 +81,27 @@ TEST(CanonicalFrame, ParseUpAxis) {
   EXPECT_THAT(ParseUpAxis("up"), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
+TEST(CanonicalFrame, ForwardYawTurnsPlusZOntoTheForwardAxisOfEveryUpAxis) {
+  for (UpAxis up : {UpAxis::kPlusY, UpAxis::kPlusZ, UpAxis::kPlusX, UpAxis::kMinusY, UpAxis::kMinusZ,
+                    UpAxis::kMinusX}) {
+    for (UpAxis forward : {UpAxis::kPlusY, UpAxis::kPlusZ, UpAxis::kPlusX, UpAxis::kMinusY,
+                           UpAxis::kMinusZ, UpAxis::kMinusX}) {
+      const Eigen::Vector3d f = UpAxisToYUp(up) * UpAxisToYUp(forward).transpose() * Eigen::Vector3d::UnitY();
+      const absl::StatusOr<Eigen::Vector2d> yaw = ForwardYaw({up, forward});
+      if (std::abs(f.y()) > 0.5) {  // along up
+        EXPECT_THAT(yaw, StatusIs(absl::StatusCode::kInvalidArgument));
+        continue;
+      }
+      ASSERT_TRUE(yaw.ok());
+      // The yaw (cos t, sin t) about +Y takes +Z to (sin t, 0, cos t) = the forward axis.
+      EXPECT_TRUE(Eigen::Vector3d(yaw->y(), 0, yaw->x()).isApprox(f, 1e-12));
+    }
+  }
+  EXPECT_EQ(*ParseForwardAxis("", UpAxis::kPlusY), std::nullopt);
+  EXPECT_EQ(*ParseForwardAxis("-x", UpAxis::kPlusY), UpAxis::kMinusX);
+  EXPECT_THAT(ParseForwardAxis("+y", UpAxis::kPlusY), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(ParseForwardAxis("front", UpAxis::kPlusY), StatusIs(absl::StatusCode::kInvalidArgument));
+}
+
 }  // namespace
 }  // namespace posetransfer::pipeline
