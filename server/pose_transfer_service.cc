@@ -46,24 +46,25 @@ PoseTransferService::PoseTransferService(const RequestHandler& handler, WorkQueu
                                          MetricsRegistry& metrics, bool log_requests)
     : handler_(handler), queue_(queue), metrics_(metrics), log_requests_(log_requests) {}
 
-bool PoseTransferService::Begin() {
+bool PoseTransferService::Begin(CallRecord& call) {
   absl::MutexLock lock(&mu_);
   if (draining_) return false;
+  call.admitted = true;
   ++in_flight_;
   metrics_.Set("posetransfer_in_flight_requests", {}, in_flight_);
   return true;
 }
 
-void PoseTransferService::End(const char* rpc, const std::string& peer, const std::string& detail,
-                              const absl::Status& status, absl::Time start) {
-  const double seconds = absl::ToDoubleSeconds(absl::Now() - start);
-  const std::string code = CodeName(status.code());
-  metrics_.Increment("posetransfer_requests_total", {{"rpc", rpc}, {"code", code}});
-  metrics_.Observe("posetransfer_request_seconds", {{"rpc", rpc}}, seconds);
+void PoseTransferService::End(const CallRecord& call) {
+  const double seconds = absl::ToDoubleSeconds(absl::Now() - call.start);
+  const std::string code = CodeName(call.status.code());
+  metrics_.Increment("posetransfer_requests_total", {{"rpc", call.rpc}, {"code", code}});
+  if (!call.admitted) return;
+  metrics_.Observe("posetransfer_request_seconds", {{"rpc", call.rpc}}, seconds);
   if (log_requests_) {
-    std::string line = absl::StrFormat("rpc=%s peer=%s%s code=%s ms=%.1f", rpc, peer, detail, code,
-                                       seconds * 1e3);
-    if (!status.ok()) absl::StrAppend(&line, " error=\"", status.message(), "\"");
+    std::string line = absl::StrFormat("rpc=%s peer=%s%s code=%s ms=%.1f", call.rpc, call.peer,
+                                       call.detail, code, seconds * 1e3);
+    if (!call.status.ok()) absl::StrAppend(&line, " error=\"", call.status.message(), "\"");
     std::fprintf(stderr, "%s\n", line.c_str());
   }
   absl::MutexLock lock(&mu_);
@@ -88,30 +89,43 @@ int PoseTransferService::in_flight() const {
 }
 
 
+// One unary call; deletes itself when gRPC is done with it.
+class PoseTransferService::UnaryReactor final : public grpc::ServerUnaryReactor {
+ public:
+  UnaryReactor(PoseTransferService* service, grpc::CallbackServerContext* context, const char* rpc)
+      : service_(service), call_{rpc, context->peer()} {}
+
+  CallRecord& call() { return call_; }
+  // Sends `status` (the response message was filled by the work).
+  void Answer(absl::Status status) {
+    call_.status = std::move(status);
+    Finish(ToGrpcStatus(call_.status));
+  }
+  void OnDone() override {
+    service_->End(call_);
+    delete this;
+  }
+
+ private:
+  PoseTransferService* const service_;
+  CallRecord call_;
+};
+
 template <typename Work>
 grpc::ServerUnaryReactor* PoseTransferService::Unary(grpc::CallbackServerContext* context,
                                                      const char* rpc, bool on_worker, Work work) {
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  const absl::Time start = absl::Now();
-  const std::string peer = context->peer();
-  if (!Begin()) {
-    reactor->Finish(ToGrpcStatus(Draining()));
-    metrics_.Increment("posetransfer_requests_total", {{"rpc", rpc}, {"code", "UNAVAILABLE"}});
+  auto* reactor = new UnaryReactor(this, context, rpc);
+  if (!Begin(reactor->call())) {
+    reactor->Answer(Draining());
     return reactor;
   }
-  auto run = [this, reactor, context, rpc, start, peer, work] {
-    std::string detail;
-    const absl::Status status = work(ControlOf(context), detail);
-    // Finish before End, so a drain waits for the answer to be handed to gRPC; the call's
-    // objects may be gone after Finish, and End uses none of them.
-    reactor->Finish(ToGrpcStatus(status));
-    End(rpc, peer, detail, status, start);
+  auto run = [reactor, context, work] {
+    reactor->Answer(work(ControlOf(context), reactor->call().detail));
   };
   if (!on_worker) {
     run();
   } else if (!queue_.TrySubmit(run)) {
-    End(rpc, peer, "", Busy(), start);
-    reactor->Finish(ToGrpcStatus(Busy()));
+    reactor->Answer(Busy());
   }
   return reactor;
 }
@@ -163,16 +177,12 @@ class PoseTransferService::MotionReactor final
  public:
   MotionReactor(PoseTransferService* service, grpc::CallbackServerContext* context,
                 const v1::TransferMotionRequest* request)
-      : service_(service), context_(context), request_(request), peer_(context->peer()) {
-    if (!service_->Begin()) {
-      service_->metrics_.Increment("posetransfer_requests_total",
-                                   {{"rpc", "TransferMotion"}, {"code", "UNAVAILABLE"}});
-      Finish(ToGrpcStatus(Draining()));
-      return;
-    }
-    if (!service_->queue_.TrySubmit([this] { Run(); })) {
-      service_->End("TransferMotion", peer_, "", Busy(), start_);
-      Finish(ToGrpcStatus(Busy()));
+      : service_(service), context_(context), request_(request),
+        call_{"TransferMotion", context->peer()} {
+    if (!service_->Begin(call_)) {
+      Answer(Draining());
+    } else if (!service_->queue_.TrySubmit([this] { Run(); })) {
+      Answer(Busy());
     }
   }
 
@@ -181,15 +191,22 @@ class PoseTransferService::MotionReactor final
     writing_ = false;
     write_ok_ = ok;
   }
-  void OnDone() override { delete this; }
+  void OnDone() override {
+    service_->End(call_);
+    delete this;
+  }
 
  private:
+  void Answer(absl::Status status) {
+    call_.status = std::move(status);
+    Finish(ToGrpcStatus(call_.status));
+  }
+
   void Run() {
-    std::string detail;
     int frames = 0;
     const absl::Status status = service_->handler_.TransferMotion(
         *request_, ControlOf(context_), [&](v1::TransferMotionFrame& frame) {
-          if (detail.empty()) detail = ModelDetail(frame.model());
+          if (call_.detail.empty()) call_.detail = ModelDetail(frame.model());
           {
             absl::MutexLock lock(&mu_);
             frame_ = std::move(frame);
@@ -202,19 +219,14 @@ class PoseTransferService::MotionReactor final
           ++frames;
           return write_ok_;
         });
-    // OnDone may delete this as soon as Finish is called: End with copies.
-    PoseTransferService* service = service_;
-    const std::string peer = peer_;
-    const absl::Time start = start_;
-    Finish(ToGrpcStatus(status));
-    service->End("TransferMotion", peer, absl::StrCat(detail, " frames=", frames), status, start);
+    absl::StrAppend(&call_.detail, " frames=", frames);
+    Answer(status);
   }
 
   PoseTransferService* const service_;
   grpc::CallbackServerContext* const context_;
   const v1::TransferMotionRequest* const request_;
-  const std::string peer_;
-  const absl::Time start_ = absl::Now();
+  CallRecord call_;
   absl::Mutex mu_;
   v1::TransferMotionFrame frame_;
   bool writing_ ABSL_GUARDED_BY(mu_) = false;

@@ -46,12 +46,22 @@ class PoseTransferService final : public v1::PoseTransfer::CallbackService {
   int in_flight() const;
 
  private:
+  // What a call's log line and metrics need: filled while it runs, ended in its reactor's
+  // OnDone, when gRPC has sent the answer, so a drain waits until clients have theirs.
+  struct CallRecord {
+    const char* rpc;
+    std::string peer;
+    absl::Time start = absl::Now();
+    bool admitted = false;
+    absl::Status status;
+    std::string detail;
+  };
+  class UnaryReactor;
   class MotionReactor;
-  // Admits a call; false while draining.
-  bool Begin();
-  // Logs, counts and releases an admitted call that finished with `status`.
-  void End(const char* rpc, const std::string& peer, const std::string& detail,
-           const absl::Status& status, absl::Time start);
+  // Admits a call (sets call.admitted); false while draining.
+  bool Begin(CallRecord& call);
+  // Logs and counts a finished call, and releases it if it was admitted.
+  void End(const CallRecord& call);
   template <typename Work>
   grpc::ServerUnaryReactor* Unary(grpc::CallbackServerContext* context, const char* rpc,
                                   bool on_worker, Work work);
