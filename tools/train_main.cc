@@ -33,6 +33,7 @@ ABSL_FLAG(int64_t, steps, 0, "Override the preset's number of steps.");
 ABSL_FLAG(uint64_t, seed, 1, "Seed of initialisation and sampling.");
 ABSL_FLAG(int, threads, 0, "LibTorch threads; 0 = all cores.");
 ABSL_FLAG(int64_t, facing_steps, -1, "Override the preset's facing warm-up steps.");
+ABSL_FLAG(int64_t, label_steps, -1, "Override the preset's label-phase steps (keypoints, facing, skinning; no transfers).");
 ABSL_FLAG(int, batch, 0, "Override the preset's global batch (quadruples per step).");
 ABSL_FLAG(double, skin_weight, -1, "Override the skinning loss weight (ablations: 0).");
 ABSL_FLAG(double, cycle_weight, -1, "Override the cycle loss weight (ablations: 0).");
@@ -97,10 +98,11 @@ int main(int argc, char** argv) {
   config->work_dir = absl::GetFlag(FLAGS_work_dir);
   config->seed = absl::GetFlag(FLAGS_seed);
   config->threads = absl::GetFlag(FLAGS_threads);
-  posetransfer::pipeline::SetStepBudget(
-      *config,
-      absl::GetFlag(FLAGS_facing_steps) >= 0 ? absl::GetFlag(FLAGS_facing_steps) : config->facing_steps,
-      absl::GetFlag(FLAGS_steps) > 0 ? absl::GetFlag(FLAGS_steps) : config->steps);
+  if (absl::GetFlag(FLAGS_facing_steps) >= 0) config->facing_steps = absl::GetFlag(FLAGS_facing_steps);
+  if (absl::GetFlag(FLAGS_label_steps) >= 0) {
+    config->label_steps = absl::GetFlag(FLAGS_label_steps);
+  }
+  if (absl::GetFlag(FLAGS_steps) > 0) config->steps = absl::GetFlag(FLAGS_steps);
   if (absl::GetFlag(FLAGS_batch) > 0) config->batch = absl::GetFlag(FLAGS_batch);
   for (auto [flag, weight] : {std::pair{&FLAGS_skin_weight, &config->loss.skin},
                               {&FLAGS_cycle_weight, &config->loss.cycle},

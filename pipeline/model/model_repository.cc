@@ -75,7 +75,8 @@ absl::StatusOr<PublishedModel> PublishModelVersion(const std::string& root,
   manifest["joints"] = net->tree().joint_names();
   manifest["network"] = {{"local_width", net->options().local_width},
                          {"global_width", net->options().global_width},
-                         {"hidden_width", net->options().hidden_width}};
+                         {"hidden_width", net->options().hidden_width},
+                         {"keypoint_neighbours", net->options().keypoint_neighbours}};
   manifest["training"] = nlohmann::json::parse(training_json.empty() ? "{}" : training_json);
   manifest["metrics"] = nlohmann::json::parse(metrics_json.empty() ? "{}" : metrics_json);
   manifest["files"] = {{"model.pt", {{"sha256", Sha256Hex(model_bytes)},
@@ -110,6 +111,8 @@ absl::StatusOr<LoadedModel> LoadModelVersion(const std::string& directory) {
     options.local_width = manifest.at("network").at("local_width").get<int>();
     options.global_width = manifest.at("network").at("global_width").get<int>();
     options.hidden_width = manifest.at("network").at("hidden_width").get<int>();
+    // Absent from versions made before the detector had its own edge encoder.
+    options.keypoint_neighbours = manifest.at("network").value("keypoint_neighbours", 0);
     for (const auto& [file, info] : manifest.at("files").items()) {
       const std::string path = (fs::path(directory) / file).string();
       PT_ASSIGN_OR_RETURN(const std::string bytes, ReadFileBytes(path, kMaxModelBytes));

@@ -59,6 +59,7 @@ at::Tensor YawRotation(const at::Tensor& cos_sin) {
 }
 
 at::Tensor NearestNeighbours(const at::Tensor& points, int64_t k) {
+  at::NoGradGuard no_grad;
   return std::get<1>(at::cdist(points, points).topk(k + 1, -1, /*largest=*/false)).narrow(-1, 1, k);
 }
 
@@ -67,6 +68,19 @@ at::Tensor NeighbourOffsets(const at::Tensor& points, const at::Tensor& neighbou
   const at::Tensor gathered =
       points.gather(1, neighbours.reshape({b, n * k, 1}).expand({b, n * k, 3})).view({b, n, k, 3});
   return gathered - points.unsqueeze(2);
+}
+
+at::Tensor EvenlySpaced(const at::Tensor& points, int64_t count) {
+  const int64_t n = points.size(1);
+  if (n <= count) return points;
+  return points.index_select(1, at::linspace(0, n - 1, count, points.options()).to(at::kLong));
+}
+
+at::Tensor EdgeInputs(const at::Tensor& points, int64_t k) {
+  const int64_t b = points.size(0), m = points.size(1);
+  k = std::min<int64_t>(k, m - 1);
+  const at::Tensor offsets = NeighbourOffsets(points, NearestNeighbours(points, k));  // (B, M, k, 3)
+  return at::cat({points.unsqueeze(2).expand({b, m, k, 3}), offsets * 10.0}, -1);
 }
 
 at::Tensor BoneDistances(const KinematicTree& tree, const at::Tensor& points,
@@ -87,6 +101,10 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
   facing_edges_ = register_module("facing_edges", Mlp({6, l, l}));
   facing_encoder_ = register_module("facing_encoder", Mlp({3 + l, 2 * l, g}));
   facing_head_ = register_module("facing_head", Mlp({g, h, kFacingBins}));
+  if (options.keypoint_neighbours > 0) {
+    keypoint_edges_ = register_module("keypoint_edges", Mlp({6, l, l}));
+    keypoint_encoder_ = register_module("keypoint_encoder", Mlp({3 + l, 2 * l, g}));
+  }
   local_ = register_module("local_encoder", Mlp({3, l, l}));
   // Not "global": module names become identifiers in the saved TorchScript archive.
   global_ = register_module("global_encoder", Mlp({l, 2 * l, g}));
@@ -102,15 +120,8 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
 }
 
 at::Tensor PoseTransferNetImpl::FacingLogits(const at::Tensor& points) {
-  const int64_t n = points.size(1);
-  const at::Tensor p =
-      n > kFacingPoints
-          ? points.index_select(1, at::linspace(0, n - 1, kFacingPoints, points.options()).to(at::kLong))
-          : points;
-  const int64_t b = p.size(0), m = p.size(1), k = std::min<int64_t>(kFacingNeighbours, m - 1);
-  const at::Tensor offsets = NeighbourOffsets(p, NearestNeighbours(p, k));  // (B, M, k, 3)
-  const at::Tensor edges = at::cat({p.unsqueeze(2).expand({b, m, k, 3}), offsets * 10.0}, -1);
-  const at::Tensor local = std::get<0>(facing_edges_->forward(edges).max(2));  // (B, M, l)
+  const at::Tensor p = EvenlySpaced(points, kFacingPoints);
+  const at::Tensor local = std::get<0>(facing_edges_->forward(EdgeInputs(p, kFacingNeighbours)).max(2));
   return facing_head_->forward(
       std::get<0>(facing_encoder_->forward(at::cat({p, local}, -1)).max(1)));
 }
@@ -154,18 +165,33 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   const at::Tensor aligned = at::matmul(points, R);
   m.local = local_->forward(aligned);
   m.global = std::get<0>(global_->forward(m.local).max(1));
-  const int64_t b = points.size(0), n = points.size(1), k = tree_.num_joints();
-  const at::Tensor features =
-      at::cat({m.local, m.global.unsqueeze(1).expand({b, n, options_.global_width})}, -1);
-  const at::Tensor head = keypoint_head_->forward(features).view({b, n, k, 4});
+  const KeypointInputs in = KeypointFeatures(aligned, m);
+  const int64_t b = points.size(0), n = in.points.size(1), k = tree_.num_joints();
+  const at::Tensor head = keypoint_head_->forward(in.features).view({b, n, k, 4});
   // Each keypoint is a soft-argmax over the points, each point voting with an offset.
   const at::Tensor vote = at::softmax(head.select(-1, 0), /*dim=*/1);          // (B, N, K)
-  const at::Tensor position = aligned.unsqueeze(2) + head.narrow(-1, 1, 3) * 0.1;  // (B, N, K, 3)
+  const at::Tensor position = in.points.unsqueeze(2) + head.narrow(-1, 1, 3) * 0.1;  // (B, N, K, 3)
   // Back to the input's orientation: rows k R^T.
   m.keypoints = at::matmul((vote.unsqueeze(-1) * position).sum(1), R.transpose(-1, -2));
   const at::Tensor relative = (m.keypoints - m.keypoints.select(1, 0).unsqueeze(1)).flatten(1);
-  m.twist = twist_head_->forward(at::cat({m.global, relative}, -1)).view({b, k, 2});
+  m.twist = twist_head_->forward(at::cat({in.global, relative}, -1)).view({b, k, 2});
   return m;
+}
+
+PoseTransferNetImpl::KeypointInputs PoseTransferNetImpl::KeypointFeatures(
+    const at::Tensor& aligned, const MeshAnalysis& shared) {
+  const int64_t b = aligned.size(0), g = options_.global_width;
+  if (options_.keypoint_neighbours == 0) {
+    const int64_t n = aligned.size(1);
+    return {aligned, at::cat({shared.local, shared.global.unsqueeze(1).expand({b, n, g})}, -1),
+            shared.global};
+  }
+  const at::Tensor p = EvenlySpaced(aligned, kKeypointPoints);
+  const int64_t m = p.size(1);
+  const at::Tensor edges =
+      std::get<0>(keypoint_edges_->forward(EdgeInputs(p, options_.keypoint_neighbours)).max(2));
+  const at::Tensor global = std::get<0>(keypoint_encoder_->forward(at::cat({p, edges}, -1)).max(1));
+  return {p, at::cat({edges, global.unsqueeze(1).expand({b, m, g})}, -1), global};
 }
 
 at::Tensor PoseTransferNetImpl::Skin(const MeshAnalysis& mesh) {

@@ -20,6 +20,10 @@ struct PoseTransferNetOptions {
   int global_width = 256;
   /// Hidden width of every head.
   int hidden_width = 128;
+  /// Neighbours of the keypoint detector's edge features (its own encoder over up to
+  /// kKeypointPoints points: max over the k nearest of an MLP of (p, q - p)). 0 = the
+  /// detector reads the shared per-point encoder (the format of models without it).
+  int keypoint_neighbours = 16;
 };
 
 /// What the networks see of one mesh; every tensor is in that mesh's canonical frame.
@@ -40,6 +44,8 @@ inline constexpr int kFacingBins = 16;
 inline constexpr int64_t kFacingPoints = 256;
 inline constexpr int64_t kFacingNeighbours = 8;
 inline constexpr int64_t kFacingTurns = 8;  // divides kFacingBins
+/// Points the keypoint detector's edge encoder sees (evenly spaced in input order).
+inline constexpr int64_t kKeypointPoints = 1024;
 static_assert(kFacingBins % kFacingTurns == 0);
 
 class PoseTransferNetImpl : public torch::nn::Module {
@@ -79,7 +85,17 @@ class PoseTransferNetImpl : public torch::nn::Module {
  private:
   const KinematicTree& tree_;
   PoseTransferNetOptions options_;
+  struct KeypointInputs {
+    at::Tensor points;    // (B, M, 3) the voters
+    at::Tensor features;  // (B, M, local_width + global_width) per voter
+    at::Tensor global;    // (B, global_width)
+  };
+  // What the detector reads of points (B, N, 3) already turned to face +Z, whose shared
+  // per-point encoding is in `shared`.
+  KeypointInputs KeypointFeatures(const at::Tensor& aligned, const MeshAnalysis& shared);
+
   torch::nn::Sequential facing_edges_{nullptr}, facing_encoder_{nullptr}, facing_head_{nullptr};
+  torch::nn::Sequential keypoint_edges_{nullptr}, keypoint_encoder_{nullptr};
   torch::nn::Sequential local_{nullptr}, global_{nullptr}, keypoint_head_{nullptr},
       twist_head_{nullptr}, skin_head_{nullptr}, refine_head_{nullptr};
 };
@@ -96,8 +112,16 @@ at::Tensor FacingBin(const at::Tensor& cos_sin);
 /// Rotations about +Y (B, 3, 3) from (cos, sin) pairs (B, 2), normalised first.
 at::Tensor YawRotation(const at::Tensor& cos_sin);
 
-/// Indices (B, N, k) of the k nearest other points of each point of `points` (B, N, 3).
+/// Indices (B, N, k) of the k nearest other points of each point of `points` (B, N, 3)
+/// (no gradient flows through indices).
 at::Tensor NearestNeighbours(const at::Tensor& points, int64_t k);
+
+/// Up to `count` of points (B, N, 3), evenly spaced in input order: (B, min(N, count), 3).
+at::Tensor EvenlySpaced(const at::Tensor& points, int64_t count);
+
+/// Edge inputs (B, N, k, 6) of points (B, N, 3): each point with 10 x the offset to each of
+/// its min(k, N - 1) nearest neighbours.
+at::Tensor EdgeInputs(const at::Tensor& points, int64_t k);
 
 /// Offsets (B, N, k, 3) from each point of `points` (B, N, 3) to its `neighbours`
 /// (B, N, k indices, e.g. from NearestNeighbours).

@@ -51,13 +51,17 @@ StepLosses ComputeFacingLosses(PoseTransferNet& net, const TrainingBatch& batch)
   return l;
 }
 
-StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
-                         const LossWeights& weights) {
-  enum { A = 0, B = 1, C = 2, D = 3 };
+namespace {
+
+// Analyses the 4 meshes of each quadruple, aligned by their jittered labelled facing,
+// skins the sources A (role 0) and D (role 3) into `skin_a`, `skin_d` (B, P, K), and sets
+// l.facing, l.keypoint (means over the roles) and l.skin; the other terms are zero.
+void AnalyzeLabelled(PoseTransferNet& net, const TrainingBatch& batch, const LossWeights& weights,
+                     MeshAnalysis (&analysis)[4], at::Tensor& skin_a, at::Tensor& skin_d,
+                     StepLosses& l) {
   const KinematicTree& tree = net->tree();
-  MeshAnalysis analysis[4];
-  StepLosses l;
-  l.facing = at::zeros({}, batch.points[A].options());
+  l.facing = at::zeros({}, batch.points[0].options());
+  l.keypoint = at::zeros_like(l.facing);
   for (int r = 0; r < 4; ++r) {
     const at::Tensor label = FacingFromJoints(tree, batch.keypoints[r]);
     const at::Tensor jitter = batch.facing_noise[r] * weights.facing_jitter;
@@ -67,21 +71,39 @@ StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
         -1);
     analysis[r] = net->Analyze(batch.points[r], jittered);
     l.facing = l.facing + at::cross_entropy_loss(analysis[r].facing_logits, FacingBin(label)) / 4;
-  }
-  l.keypoint = at::zeros({}, batch.points[A].options());
-  for (int r = 0; r < 4; ++r) {
     l.keypoint = l.keypoint + (analysis[r].keypoints - batch.keypoints[r]).square().sum(-1).mean() / 4;
   }
-  const at::Tensor weights_a = net->Skin(analysis[A]);
-  const at::Tensor weights_d = net->Skin(analysis[D]);
-  l.skin = 0.5 * ((weights_a - GmmPseudoLabels(tree, batch.points[A], batch.keypoints[A],
-                                                weights.gmm_temperature))
-                      .square()
-                      .mean() +
-                  (weights_d - GmmPseudoLabels(tree, batch.points[D], batch.keypoints[D],
-                                               weights.gmm_temperature))
-                      .square()
-                      .mean());
+  auto skin_error = [&](int role, at::Tensor& skin) {
+    skin = net->Skin(analysis[role]);
+    return (skin - GmmPseudoLabels(tree, batch.points[role], batch.keypoints[role],
+                                   weights.gmm_temperature))
+        .square()
+        .mean();
+  };
+  l.skin = 0.5 * (skin_error(0, skin_a) + skin_error(3, skin_d));
+  l.cycle = l.self = l.edge = at::zeros_like(l.facing);
+}
+
+}  // namespace
+
+StepLosses ComputeLabelLosses(PoseTransferNet& net, const TrainingBatch& batch,
+                              const LossWeights& weights) {
+  MeshAnalysis analysis[4];
+  at::Tensor skin_a, skin_d;
+  StepLosses l;
+  AnalyzeLabelled(net, batch, weights, analysis, skin_a, skin_d, l);
+  l.total = weights.keypoint * l.keypoint + weights.skin * l.skin + weights.facing * l.facing;
+  return l;
+}
+
+StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
+                         const LossWeights& weights) {
+  enum { A = 0, B = 1, C = 2, D = 3 };
+  const KinematicTree& tree = net->tree();
+  MeshAnalysis analysis[4];
+  StepLosses l;
+  at::Tensor weights_a, weights_d;
+  AnalyzeLabelled(net, batch, weights, analysis, weights_a, weights_d, l);
 
   // Main transfer: identity 1 into identity 2's pose (no truth exists for it).
   const TransferResult main = TransferPose(net, analysis[A], analysis[C], weights_a);

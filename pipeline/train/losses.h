@@ -44,6 +44,12 @@ at::Tensor CenteredSquaredError(const at::Tensor& a, const at::Tensor& b);
 StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
                          const LossWeights& weights);
 
+/// The label phase: the `keypoint`, `skin` and `facing` terms of ComputeLosses (the
+/// detector aligned by the jittered labelled facing); no transfer is run, the cycle, self
+/// and edge terms are zero.
+StepLosses ComputeLabelLosses(PoseTransferNet& net, const TrainingBatch& batch,
+                              const LossWeights& weights);
+
 /// The facing warm-up: only `facing` (the mean cross-entropy of FacingLogits over the
 /// 4 x B meshes of the batch) and `total` = `facing`; the other terms are zero.
 StepLosses ComputeFacingLosses(PoseTransferNet& net, const TrainingBatch& batch);

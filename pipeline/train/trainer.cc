@@ -45,15 +45,13 @@ std::string TensorString(const at::Tensor& t) {
 }
 
 // Whether a checkpoint written under `saved` can continue under `current`: everything
-// but the step budget and its learning-rate milestones must match, so a run can be
-// extended or cut short and resumed.
+// but the step budgets must match, so a run can be extended or cut short and resumed.
 bool SameModelAndData(const std::string& saved, const std::string& current) {
   nlohmann::json a = nlohmann::json::parse(saved, nullptr, /*allow_exceptions=*/false);
   nlohmann::json b = nlohmann::json::parse(current, nullptr, /*allow_exceptions=*/false);
   if (a.is_discarded() || b.is_discarded()) return false;
   for (nlohmann::json* j : {&a, &b}) {
-    j->erase("steps");
-    j->erase("milestones");
+    for (const char* budget : {"facing_steps", "label_steps", "steps"}) j->erase(budget);
   }
   return a == b;
 }
@@ -88,10 +86,14 @@ absl::Status TrainConfig::Validate() const {
   if (species != "humanoid" && species != "quadruped") {
     return absl::InvalidArgumentError("species must be humanoid or quadruped");
   }
-  if (steps < 1 || facing_steps < 0 || batch < 1 || points < 16 || learning_rate <= 0 || log_every < 1 ||
-      checkpoint_every < 1 || validate_every < 1 || validation_pairs < 0) {
+  if (steps < 1 || facing_steps < 0 || label_steps < 0 || batch < 1 || points < 16 ||
+      learning_rate <= 0 || log_every < 1 || checkpoint_every < 1 || validate_every < 1 ||
+      validation_pairs < 0) {
     return absl::InvalidArgumentError(
         "steps, batch, points (>= 16), learning_rate and the intervals must be positive");
+  }
+  if (min_points != 0 && (min_points < 16 || min_points > points)) {
+    return absl::InvalidArgumentError("min_points must be 0 or in [16, points]");
   }
   PT_RETURN_IF_ERROR(distributed.Validate());
   if (batch % distributed.world_size != 0) {
@@ -106,17 +108,19 @@ std::string TrainConfig::ToJson() const {
                       {"species", species},
                       {"name", name},
                       {"facing_steps", facing_steps},
+                      {"label_steps", label_steps},
                       {"steps", steps},
                       {"batch", batch},
                       {"points", points},
+                      {"min_points", min_points},
                       {"learning_rate", learning_rate},
                       {"weight_decay", weight_decay},
-                      {"milestones", milestones},
                       {"seed", seed},
                       {"network",
                        {{"local_width", net.local_width},
                         {"global_width", net.global_width},
-                        {"hidden_width", net.hidden_width}}},
+                        {"hidden_width", net.hidden_width},
+                        {"keypoint_neighbours", net.keypoint_neighbours}}},
                       {"loss",
                        {{"keypoint", loss.keypoint},
                         {"skin", loss.skin},
@@ -138,35 +142,46 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
   c.preset = preset;
   if (preset == "quick") {
     c.facing_steps = 100;
-    c.steps = 200;
+    c.label_steps = 150;
+    c.steps = 150;
     c.batch = 2;
     c.points = 384;
+    c.min_points = 256;
     c.net = {32, 128, 64};
     c.checkpoint_every = 50;
     c.validate_every = 100;
     c.validation_pairs = 4;
   } else if (preset == "default") {
-    c.facing_steps = 2000;
-    c.steps = 2500;
+    c.facing_steps = 1500;
+    c.label_steps = 2000;
+    c.steps = 900;
     c.batch = 4;
     c.points = 1024;
+    c.min_points = 512;
     c.checkpoint_every = 200;
     c.validate_every = 1000;
     c.validation_pairs = 16;
   } else {
     return absl::NotFoundError(absl::StrCat("unknown preset '", preset, "' (quick, default)"));
   }
-  SetStepBudget(c, c.facing_steps, c.steps);
   return c;
 }
 
-void SetStepBudget(TrainConfig& config, int64_t facing_steps, int64_t steps) {
-  config.facing_steps = facing_steps;
-  config.steps = steps;
-  config.milestones.clear();
-  for (double f : {0.5, 0.7, 0.85, 0.95}) {
-    config.milestones.push_back(facing_steps + static_cast<int64_t>(f * steps));
+double LearningRate(const TrainConfig& config, int64_t step) {
+  int64_t begin = 0, length = config.facing_steps;
+  if (step >= config.facing_steps) {
+    begin = config.facing_steps;
+    length = config.label_steps;
   }
+  if (step >= config.facing_steps + config.label_steps) {
+    begin = config.facing_steps + config.label_steps;
+    length = config.steps;
+  }
+  double lr = config.learning_rate;
+  for (double f : {0.5, 0.7, 0.85, 0.95}) {
+    if (step - begin >= static_cast<int64_t>(f * static_cast<double>(length))) lr *= 0.3;
+  }
+  return lr;
 }
 
 absl::StatusOr<double> ValidationPmd(PoseTransferNet& net, const std::string& root,
@@ -286,29 +301,30 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   double last_val = -1;
   auto start = std::chrono::steady_clock::now();
   const int64_t first_step = step;
-  const int64_t total_steps = config.facing_steps + config.steps;
+  const int64_t whole_model_from = config.facing_steps + config.label_steps;
+  const int64_t total_steps = whole_model_from + config.steps;
+  std::uniform_int_distribution<int> point_count(config.min_points > 0 ? config.min_points : config.points,
+                                                 config.points);
   while (step < total_steps) {
-    double lr = config.learning_rate;
-    for (int64_t m : config.milestones) {
-      if (step >= m) lr *= 0.3;
-    }
+    const double lr = LearningRate(config, step);
     for (auto& group : optimizer->param_groups()) {
       static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
     }
     // Every rank draws the same global batch and takes its own rows of it.
     const TrainingBatch batch =
-        SliceBatch(SampleBatch(set, config.batch, config.points, config.augment, rng),
+        SliceBatch(SampleBatch(set, config.batch, point_count(rng), config.augment, rng),
                    static_cast<int64_t>(dist.rank) * local_batch, local_batch);
     const StepLosses l = step < config.facing_steps ? ComputeFacingLosses(net, batch)
-                                                    : ComputeLosses(net, batch, config.loss);
+                         : step < whole_model_from ? ComputeLabelLosses(net, batch, config.loss)
+                                                   : ComputeLosses(net, batch, config.loss);
     optimizer->zero_grad();
     l.total.backward();
     if (group) PT_RETURN_IF_ERROR(group->AverageGradients(net->parameters()));
     torch::nn::utils::clip_grad_norm_(net->parameters(), 1.0);
     optimizer->step();
     ++step;
-    if (lead && step > config.facing_steps &&
-        ((step - config.facing_steps) % config.validate_every == 0 || step == total_steps)) {
+    if (lead && step > whole_model_from &&
+        ((step - whole_model_from) % config.validate_every == 0 || step == total_steps)) {
       absl::StatusOr<double> val = ValidationPmd(net, config.data, list, config.validation_pairs);
       last_val = val.ok() ? *val : -1;
     }

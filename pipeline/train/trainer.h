@@ -25,16 +25,21 @@ struct TrainConfig {
   std::string model_root = "models";
   std::string name;               // model name; defaults to the species
   std::string work_dir;           // checkpoints, CSV, PNG; defaults to work/<name>
-  /// Warm-up steps that train only the facing network (on the 4 x batch meshes of each
-  /// batch) before the `steps` of the whole model; milestones count from its end.
+  /// Three phases, each with its own learning-rate decay (LearningRate): `facing_steps`
+  /// train only the facing network (on the 4 x batch meshes of each batch),
+  /// `label_steps` the terms that compare with labels only (ComputeLabelLosses: facing,
+  /// keypoints, GMM skinning; no transfers, so cheap), `steps` the whole model.
   int64_t facing_steps = 0;
+  int64_t label_steps = 0;
   int64_t steps = 1000;
   /// Quadruples per step over all ranks (each rank takes batch / world_size of them).
   int batch = 4;
   int points = 1024;
+  /// Each step draws its point count uniformly from [min_points, points] (0: always
+  /// `points`), so the detector sees sparse (low-poly) and dense samplings.
+  int min_points = 0;
   double learning_rate = 1e-3;
   double weight_decay = 1e-4;
-  std::vector<int64_t> milestones;  // learning rate x0.3 at each
   int log_every = 10;
   int checkpoint_every = 100;
   int validate_every = 500;
@@ -59,12 +64,12 @@ struct TrainConfig {
 /// 90 minutes here); NotFound for other names.
 absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset);
 
-/// Sets the step budget and recomputes the milestones (x0.3 at 50, 70, 85 and 95% of
-/// the main phase, counted after the facing warm-up).
-void SetStepBudget(TrainConfig& config, int64_t facing_steps, int64_t steps);
+/// The learning rate of (0-based) `step`: `learning_rate` x 0.3 at 50, 70, 85 and 95% of
+/// the phase (facing, keypoint, whole model) the step is in.
+double LearningRate(const TrainConfig& config, int64_t step);
 
 /// Trains (resuming from work_dir/checkpoint.pt when it exists and matches the
-/// configuration in everything but `steps` and `milestones`), then publishes a version
+/// configuration in everything but the step budgets), then publishes a version
 /// (rank 0; other ranks return version 0 and an empty directory). `progress` gets one line per log step.
 absl::StatusOr<PublishedModel> Train(const TrainConfig& config,
                                      const std::function<void(const std::string&)>& progress);

@@ -215,6 +215,30 @@ absl::Status GenerateSmallDataset(const std::string& dir) {
   return synth::GenerateDataset(data, dir, nullptr);
 }
 
+// Each phase starts at the full rate and decays x0.3 at 50, 70, 85 and 95% of itself; an
+// empty phase is skipped.
+TEST(Trainer, EachPhaseDecaysItsOwnLearningRate) {
+  TrainConfig c;
+  c.learning_rate = 1.0;
+  c.facing_steps = 10;
+  c.label_steps = 20;
+  c.steps = 100;
+  const double q = 0.3 * 0.3 * 0.3 * 0.3;
+  EXPECT_DOUBLE_EQ(LearningRate(c, 0), 1.0);
+  EXPECT_DOUBLE_EQ(LearningRate(c, 4), 1.0);
+  EXPECT_DOUBLE_EQ(LearningRate(c, 5), 0.3);
+  EXPECT_DOUBLE_EQ(LearningRate(c, 9), q);
+  EXPECT_DOUBLE_EQ(LearningRate(c, 10), 1.0);
+  EXPECT_DOUBLE_EQ(LearningRate(c, 20), 0.3);
+  EXPECT_DOUBLE_EQ(LearningRate(c, 29), q);
+  EXPECT_DOUBLE_EQ(LearningRate(c, 30), 1.0);
+  EXPECT_DOUBLE_EQ(LearningRate(c, 100), 0.09);
+  EXPECT_DOUBLE_EQ(LearningRate(c, 129), q);
+  c.label_steps = 0;
+  EXPECT_DOUBLE_EQ(LearningRate(c, 10), 1.0);
+  EXPECT_DOUBLE_EQ(LearningRate(c, 60), 0.3);
+}
+
 // The quick preset, shortened, end to end on a small generated data set: it trains,
 // checkpoints, resumes, publishes a version that loads and transfers with finite output.
 TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
@@ -225,6 +249,7 @@ TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
   config.model_root = root + "/models";
   config.work_dir = root + "/work";
   config.facing_steps = 10;
+  config.label_steps = 10;
   config.steps = 20;
   config.checkpoint_every = 10;
   config.validation_pairs = 1;
@@ -240,7 +265,7 @@ TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
                           Train(config, [&](const std::string& l) { lines.push_back(l); }));
   EXPECT_EQ(second.version, 2);
   bool resumed = false;
-  for (const std::string& l : lines) resumed |= l.find("at step 30") != std::string::npos;
+  for (const std::string& l : lines) resumed |= l.find("at step 40") != std::string::npos;
   EXPECT_TRUE(resumed);
   PT_ASSERT_OK_AND_ASSIGN(auto runner, PoseTransferRunner::Load(second.directory, {.threads = 1}));
   const synth::Character a = synth::BuildCharacter(Humanoid24Tree(), "a", 5);
@@ -281,9 +306,6 @@ TEST(Trainer, QuickPresetBeatsTheSourceBaseline) {
   std::filesystem::remove_all(root);
 }
 
-// Two Gloo ranks on loopback, each with half of the global batch, end with the same
-// parameters as one process with the whole batch (both phases: facing warm-up and the
-// full model).
 // posetransfer-train --config: the file sets the run, a flag on the command line wins,
 // and a bad file is refused before anything runs.
 TEST(Trainer, ConfigFileSetsTheRunAndFlagsOverrideIt) {
@@ -291,13 +313,13 @@ TEST(Trainer, ConfigFileSetsTheRunAndFlagsOverrideIt) {
   ASSERT_TRUE(GenerateSmallDataset(root + "/data").ok());
   const std::string config = root + "/train.json";
   ASSERT_TRUE(WriteFileAtomically(config, absl::StrCat(R"({"data": ")", root, R"(/data", "preset": "quick",
-      "facing_steps": 1, "steps": 2, "batch": 2, "threads": 1, "seed": 4,
+      "facing_steps": 1, "label_steps": 1, "steps": 2, "batch": 2, "threads": 1, "seed": 4,
       "model_root": ")", root, R"(/models", "name": "from_file", "work_dir": ")", root, R"(/work"})"))
                   .ok());
   const std::string binary = POSETRANSFER_TRAIN_BINARY;
   ASSERT_EQ(std::system((binary + " --config " + config + " --name from_flag > /dev/null 2>&1").c_str()), 0);
   PT_ASSERT_OK_AND_ASSIGN(const LoadedModel model, LoadModelVersion(root + "/models/from_flag/1"));
-  EXPECT_THAT(model.manifest_json, ::testing::ContainsRegex("\"steps\": ?3[,}[:space:]]"));
+  EXPECT_THAT(model.manifest_json, ::testing::ContainsRegex("\"steps\": ?4[,}[:space:]]"));
   EXPECT_FALSE(std::filesystem::exists(root + "/models/from_file"));
   ASSERT_TRUE(WriteFileAtomically(config, R"({"stepz": 2})").ok());
   const int refused = std::system((binary + " --config " + config + " > /dev/null 2>&1").c_str());
@@ -305,11 +327,14 @@ TEST(Trainer, ConfigFileSetsTheRunAndFlagsOverrideIt) {
   std::filesystem::remove_all(root);
 }
 
+// Two Gloo ranks on loopback, each with half of the global batch, end with the same
+// parameters as one process with the whole batch (all three phases: facing, labels and
+// the whole model).
 TEST(Trainer, TwoGlooRanksMatchOneProcessWithTheCombinedBatch) {
   const std::string root = TempDir("ddp");
   ASSERT_TRUE(GenerateSmallDataset(root + "/data").ok());
   const std::string common = std::string(POSETRANSFER_TRAIN_BINARY) + " --data " + root +
-                             "/data --preset quick --facing_steps 2 --steps 3 --batch 2" +
+                             "/data --preset quick --facing_steps 2 --label_steps 2 --steps 3 --batch 2" +
                              " --threads 1 --seed 3 --model_root " + root + "/models";
   const std::string quiet = " > /dev/null 2>&1";
   ASSERT_EQ(std::system((common + " --name single --work_dir " + root + "/single" + quiet).c_str()), 0);
