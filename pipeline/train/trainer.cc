@@ -153,8 +153,8 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
     c.validation_pairs = 4;
   } else if (preset == "default") {
     c.facing_steps = 1500;
-    c.label_steps = 2000;
-    c.steps = 900;
+    c.label_steps = 1500;
+    c.steps = 600;
     c.batch = 4;
     c.points = 1024;
     c.min_points = 512;
