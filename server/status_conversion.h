@@ -3,6 +3,8 @@
 #ifndef POSETRANSFER_SERVER_STATUS_CONVERSION_H_
 #define POSETRANSFER_SERVER_STATUS_CONVERSION_H_
 
+#include <string>
+
 #include <grpcpp/support/status.h>
 
 #include "absl/status/status.h"
@@ -17,8 +19,12 @@ absl::Status WithField(const absl::Status& status, absl::string_view field);
 /// The field WithField attached, or "" when none.
 std::string FieldOf(const absl::Status& status);
 
-/// Same code and message; a status carrying a field gets a google.rpc.Status with a
-/// google.rpc.BadRequest field violation in the grpc-status-details-bin trailer.
+/// `text` with every byte that is not part of well-formed UTF-8 written as \xNN.
+std::string ValidUtf8(absl::string_view text);
+
+/// Same code and message (made ValidUtf8); a status carrying a field gets a
+/// google.rpc.Status with a google.rpc.BadRequest field violation in the
+/// grpc-status-details-bin trailer.
 grpc::Status ToGrpcStatus(const absl::Status& status);
 
 }  // namespace posetransfer::server

@@ -6,9 +6,12 @@
 #include <gtest/gtest.h>
 
 #include "absl/synchronization/notification.h"
+#include "google/rpc/error_details.pb.h"
+#include "google/rpc/status.pb.h"
 #include "server/analysis_cache.h"
 #include "server/metrics.h"
 #include "server/model_source.h"
+#include "server/status_conversion.h"
 #include "server/work_queue.h"
 
 namespace posetransfer::server {
@@ -102,6 +105,27 @@ TEST(ScanModelRoot, ListsNumberedVersionsAndSkipsTemporaryFolders) {
   EXPECT_TRUE(models.at("b").empty());
   EXPECT_TRUE(ScanModelRoot((root / "missing").string()).empty());
   fs::remove_all(root);
+}
+
+// Messages that quote client bytes (a Draco attribute's name) still reach the client
+// as UTF-8 with parseable details; well-formed UTF-8 passes unchanged. (Found by
+// request_fuzz: a binary attribute name made the details unparseable.)
+TEST(StatusConversion, MessagesBecomeValidUtf8AndDetailsParse) {
+  EXPECT_EQ(ValidUtf8("plain"), "plain");
+  EXPECT_EQ(ValidUtf8("caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80"), "caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80");
+  EXPECT_EQ(ValidUtf8(std::string("a\xff" "b\xc3", 4)), "a\\xffb\\xc3");
+  EXPECT_EQ(ValidUtf8("\xc0\xaf"), "\\xc0\\xaf");          // overlong '/'
+  EXPECT_EQ(ValidUtf8("\xed\xa0\x80"), "\\xed\\xa0\\x80");  // a surrogate
+  const absl::Status s = WithField(
+      absl::InvalidArgumentError(std::string("Draco attribute 'p\xfe\x01' has non-finite values")),
+      "target.draco");
+  const grpc::Status g = ToGrpcStatus(s);
+  EXPECT_EQ(g.error_message(), "target.draco: Draco attribute 'p\\xfe\x01' has non-finite values");
+  google::rpc::Status details;
+  google::rpc::BadRequest bad;
+  ASSERT_TRUE(details.ParseFromString(g.error_details()));
+  ASSERT_TRUE(details.details(0).UnpackTo(&bad));
+  EXPECT_EQ(bad.field_violations(0).field(), "target.draco");
 }
 
 }  // namespace
