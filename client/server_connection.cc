@@ -6,6 +6,7 @@
 #include "google/rpc/error_details.pb.h"
 #include "google/rpc/status.pb.h"
 #include "pipeline/common/file_io.h"
+#include "pipeline/common/status_macros.h"
 
 namespace posetransfer::client {
 
@@ -17,17 +18,14 @@ absl::StatusOr<std::unique_ptr<ServerConnection>> ServerConnection::Create(const
   if (!options.tls_ca.empty() || !options.tls_cert.empty()) {
     grpc::SslCredentialsOptions ssl;
     if (!options.tls_ca.empty()) {
-      absl::StatusOr<std::string> ca = pipeline::ReadPemFile(options.tls_ca, "--tls_ca");
-      if (!ca.ok()) return ca.status();
-      ssl.pem_root_certs = *ca;
+      PT_ASSIGN_OR_RETURN(const std::string ca, pipeline::ReadPemFile(options.tls_ca, "--tls_ca"));
+      ssl.pem_root_certs = ca;
     }
     if (!options.tls_cert.empty()) {
-      absl::StatusOr<std::string> cert = pipeline::ReadPemFile(options.tls_cert, "--tls_cert");
-      if (!cert.ok()) return cert.status();
-      absl::StatusOr<std::string> key = pipeline::ReadPemFile(options.tls_key, "--tls_key");
-      if (!key.ok()) return key.status();
-      ssl.pem_cert_chain = *cert;
-      ssl.pem_private_key = *key;
+      PT_ASSIGN_OR_RETURN(const std::string cert, pipeline::ReadPemFile(options.tls_cert, "--tls_cert"));
+      PT_ASSIGN_OR_RETURN(const std::string key, pipeline::ReadPemFile(options.tls_key, "--tls_key"));
+      ssl.pem_cert_chain = cert;
+      ssl.pem_private_key = key;
     }
     credentials = grpc::SslCredentials(ssl);
   }

@@ -3,6 +3,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "pipeline/common/file_io.h"
+#include "pipeline/common/status_macros.h"
 
 namespace posetransfer::server {
 bool IsLoopbackAddress(absl::string_view address) {
@@ -21,17 +22,14 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(
   if (!o.tls_cert_file.empty()) {
     grpc::SslServerCredentialsOptions ssl;
     grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
-    absl::StatusOr<std::string> cert = pipeline::ReadPemFile(o.tls_cert_file, "--tls_cert");
-    if (!cert.ok()) return cert.status();
-    absl::StatusOr<std::string> key = pipeline::ReadPemFile(o.tls_key_file, "--tls_key");
-    if (!key.ok()) return key.status();
-    pair.cert_chain = *cert;
-    pair.private_key = *key;
+    PT_ASSIGN_OR_RETURN(const std::string cert, pipeline::ReadPemFile(o.tls_cert_file, "--tls_cert"));
+    PT_ASSIGN_OR_RETURN(const std::string key, pipeline::ReadPemFile(o.tls_key_file, "--tls_key"));
+    pair.cert_chain = cert;
+    pair.private_key = key;
     ssl.pem_key_cert_pairs.push_back(pair);
     if (!o.tls_client_ca_file.empty()) {
-      absl::StatusOr<std::string> ca = pipeline::ReadPemFile(o.tls_client_ca_file, "--tls_client_ca");
-      if (!ca.ok()) return ca.status();
-      ssl.pem_root_certs = *ca;
+      PT_ASSIGN_OR_RETURN(const std::string ca, pipeline::ReadPemFile(o.tls_client_ca_file, "--tls_client_ca"));
+      ssl.pem_root_certs = ca;
       ssl.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;
     }
     creds = grpc::SslServerCredentials(ssl);

@@ -99,7 +99,6 @@ StepLosses ComputeLabelLosses(PoseTransferNet& net, const TrainingBatch& batch,
 StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
                          const LossWeights& weights) {
   enum { A = 0, B = 1, C = 2, D = 3 };
-  const KinematicTree& tree = net->tree();
   MeshAnalysis analysis[4];
   StepLosses l;
   at::Tensor weights_a, weights_d;
