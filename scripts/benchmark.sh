@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The benchmark: installs dependencies, builds, generates the procedural data set and
 # scores every method on its test pair lists, writing everything to out/benchmark/:
-#  1. posetransfer-synth -> out/benchmark/data (about 35 s, ~400 MB) and its contact sheet;
+#  1. posetransfer-synth -> out/benchmark/data (about 100 s, ~580 MB) and its contact sheet;
 #  2. posetransfer-eval for the source / oracle / oracle-no-twist baselines and the
 #     shipped models (models/humanoid/1 on the humanoid and cross-resolution lists,
 #     models/quadruped/1 on the quadruped list), JSON reports and preview PNGs

@@ -1,5 +1,5 @@
 add_executable(posetransfer-meshtool meshtool.cc)
-target_link_libraries(posetransfer-meshtool PRIVATE posetransfer_codec posetransfer_geometry
+target_link_libraries(posetransfer-meshtool PRIVATE posetransfer_codec posetransfer_geometry posetransfer_render
   absl::strings)
 
 if(POSETRANSFER_WITH_TORCH)

@@ -4,6 +4,7 @@
 //   posetransfer-meshtool convert IN OUT [--method sequential|edgebreaker]
 //                                        [--position_bits N] [--up +y|+z|...]
 //   posetransfer-meshtool compare A B [--tolerance T]
+//   posetransfer-meshtool render OUT.png MESH... [--yaw DEGREES]
 //
 // Exit codes: 0 ok (compare: within tolerance), 1 compare: the meshes differ, 2 usage,
 // 3 unreadable or invalid input, 4 failed output.
@@ -16,6 +17,7 @@
 #include "absl/strings/numbers.h"
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/geometry/canonical_frame.h"
+#include "pipeline/render/rasterizer.h"
 
 namespace posetransfer::tools {
 namespace {
@@ -34,7 +36,10 @@ int Usage() {
                "  posetransfer-meshtool compare A B [--tolerance T]\n"
                "      the largest distance between vertex i of A and vertex i of B, over A's\n"
                "      bounding-box diagonal; exit 1 when the vertex counts differ or it is\n"
-               "      above T (default 1e-6).\n");
+               "      above T (default 1e-6).\n"
+               "  posetransfer-meshtool render OUT.png MESH... [--yaw DEGREES]\n"
+               "      draws the meshes (+Y up) side by side, each seen from DEGREES about +Y\n"
+               "      (default 25; 0 looks at +Z), one scale for all of them.\n");
   return kUsage;
 }
 
@@ -109,11 +114,53 @@ int Compare(const std::vector<std::string>& args) {
   return relative <= tolerance ? 0 : 1;
 }
 
+int Render(const std::vector<std::string>& args) {
+  std::vector<std::string> files;
+  float yaw = 25.0f;
+  for (size_t i = 1; i < args.size(); ++i) {
+    if (args[i] == "--yaw") {
+      if (i + 1 >= args.size() || !absl::SimpleAtof(args[i + 1], &yaw)) return Usage();
+      ++i;
+    } else {
+      files.push_back(args[i]);
+    }
+  }
+  if (args.empty() || files.empty()) return Usage();
+  std::vector<AttributedMesh> meshes;
+  float height = 0.0f;
+  for (const std::string& file : files) {
+    absl::StatusOr<AttributedMesh> mesh = pipeline::ReadMeshFile(file);
+    if (!mesh.ok()) {
+      std::fprintf(stderr, "%s\n", mesh.status().ToString().c_str());
+      return kInput;
+    }
+    const Eigen::RowVector3f extent = mesh->mesh.V.colwise().maxCoeff() - mesh->mesh.V.colwise().minCoeff();
+    height = std::max(height, extent.maxCoeff() * 1.15f);
+    meshes.push_back(*std::move(mesh));
+  }
+  constexpr int kTile = 320;
+  pipeline::Image image(kTile * static_cast<int>(meshes.size()), kTile);
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    pipeline::TileView view;
+    view.x = kTile * static_cast<int>(i);
+    view.width = view.height = kTile;
+    view.yaw_degrees = yaw;
+    view.world_height = height;
+    pipeline::RenderMesh(meshes[i].mesh, view, &image);
+  }
+  if (const absl::Status written = pipeline::WritePng(image, args[0]); !written.ok()) {
+    std::fprintf(stderr, "%s\n", written.ToString().c_str());
+    return kOutput;
+  }
+  return 0;
+}
+
 int Run(const std::vector<std::string>& args) {
   if (args.empty() || args[0] == "--help" || args[0] == "-h") return Usage();
   const std::vector<std::string> rest(args.begin() + 1, args.end());
   if (args[0] == "convert") return Convert(rest);
   if (args[0] == "compare") return Compare(rest);
+  if (args[0] == "render") return Render(rest);
   return Usage();
 }
 

@@ -21,8 +21,13 @@
 
 ABSL_FLAG(std::string, out, "", "Output folder of the data set (required).");
 ABSL_FLAG(std::string, preset, "default",
-          "default: 60 humanoid and 40 quadruped identities, 400 test pairs; small: a few of "
+          "default: 132 humanoid and 72 quadruped identities (12 and 8 of them for tests), 400 "
+          "test pairs; small: a few of "
           "each, for tests.");
+ABSL_FLAG(int, train_humanoids, 0,
+          "Training humanoid identities instead of the preset's (0 = the preset's). Test "
+          "identities and pairs do not depend on it.");
+ABSL_FLAG(int, train_quadrupeds, 0, "Training quadruped identities, as --train_humanoids.");
 ABSL_FLAG(uint64_t, seed, 20261213, "Seed of everything generated.");
 ABSL_FLAG(int, threads, 0, "Meshing threads; 0 = all cores.");
 ABSL_FLAG(std::string, contact_sheet, "",
@@ -82,6 +87,8 @@ int Run() {
                  absl::GetFlag(FLAGS_preset).c_str());
     return 2;
   }
+  if (absl::GetFlag(FLAGS_train_humanoids) > 0) options.train_humanoids = absl::GetFlag(FLAGS_train_humanoids);
+  if (absl::GetFlag(FLAGS_train_quadrupeds) > 0) options.train_quadrupeds = absl::GetFlag(FLAGS_train_quadrupeds);
   at::set_num_threads(1);
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] {

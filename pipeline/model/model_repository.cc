@@ -76,7 +76,9 @@ absl::StatusOr<PublishedModel> PublishModelVersion(const std::string& root,
   manifest["network"] = {{"local_width", net->options().local_width},
                          {"global_width", net->options().global_width},
                          {"hidden_width", net->options().hidden_width},
-                         {"keypoint_neighbours", net->options().keypoint_neighbours}};
+                         {"keypoint_neighbours", net->options().keypoint_neighbours},
+                         {"facing_points", net->options().facing_points},
+                         {"facing_neighbours", net->options().facing_neighbours}};
   manifest["training"] = nlohmann::json::parse(training_json.empty() ? "{}" : training_json);
   manifest["metrics"] = nlohmann::json::parse(metrics_json.empty() ? "{}" : metrics_json);
   manifest["files"] = {{"model.pt", {{"sha256", Sha256Hex(model_bytes)},
@@ -113,6 +115,12 @@ absl::StatusOr<LoadedModel> LoadModelVersion(const std::string& directory) {
     options.hidden_width = manifest.at("network").at("hidden_width").get<int>();
     // Absent from versions made before the detector had its own edge encoder.
     options.keypoint_neighbours = manifest.at("network").value("keypoint_neighbours", 0);
+    options.facing_points = manifest.at("network").value("facing_points", 256);
+    options.facing_neighbours = manifest.at("network").value("facing_neighbours", 8);
+    if (options.facing_points < 16 || options.facing_neighbours < 1) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(manifest_path, ": facing_points must be >= 16 and facing_neighbours >= 1"));
+    }
     for (const auto& [file, info] : manifest.at("files").items()) {
       const std::string path = (fs::path(directory) / file).string();
       PT_ASSIGN_OR_RETURN(const std::string bytes, ReadFileBytes(path, kMaxModelBytes));

@@ -120,8 +120,9 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
 }
 
 at::Tensor PoseTransferNetImpl::FacingLogits(const at::Tensor& points) {
-  const at::Tensor p = EvenlySpaced(points, kFacingPoints);
-  const at::Tensor local = std::get<0>(facing_edges_->forward(EdgeInputs(p, kFacingNeighbours)).max(2));
+  const at::Tensor p = EvenlySpaced(points, options_.facing_points);
+  const at::Tensor local =
+      std::get<0>(facing_edges_->forward(EdgeInputs(p, options_.facing_neighbours)).max(2));
   return facing_head_->forward(
       std::get<0>(facing_encoder_->forward(at::cat({p, local}, -1)).max(1)));
 }

@@ -24,6 +24,10 @@ struct PoseTransferNetOptions {
   /// kKeypointPoints points: max over the k nearest of an MLP of (p, q - p)). 0 = the
   /// detector reads the shared per-point encoder (the format of models without it).
   int keypoint_neighbours = 16;
+  /// Points (evenly spaced in input order) and neighbours of the facing network's edge
+  /// features (also the values of models made before these were options).
+  int facing_points = 256;
+  int facing_neighbours = 8;
 };
 
 /// What the networks see of one mesh; every tensor is in that mesh's canonical frame.
@@ -41,8 +45,6 @@ struct MeshAnalysis {
 /// Facing is classified into yaw bins (a front/back ambiguity then shows as two peaks
 /// instead of averaging to nothing, as a regressed (cos, sin) would).
 inline constexpr int kFacingBins = 16;
-inline constexpr int64_t kFacingPoints = 256;
-inline constexpr int64_t kFacingNeighbours = 8;
 inline constexpr int64_t kFacingTurns = 8;  // divides kFacingBins
 /// Points the keypoint detector's edge encoder sees (evenly spaced in input order).
 inline constexpr int64_t kKeypointPoints = 1024;
@@ -62,7 +64,7 @@ class PoseTransferNetImpl : public torch::nn::Module {
   MeshAnalysis Analyze(const at::Tensor& points, const at::Tensor& facing = at::Tensor());
 
   /// Scores (B, kFacingBins) of the facing yaw bins of points (B, N, 3), from local
-  /// k-NN geometry of up to kFacingPoints of them (evenly spaced in input order).
+  /// k-NN geometry of up to options().facing_points of them (evenly spaced in input order).
   at::Tensor FacingLogits(const at::Tensor& points);
 
   /// Mean log-probabilities (B, kFacingBins) of FacingLogits over the points turned by

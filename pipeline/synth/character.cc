@@ -33,13 +33,30 @@ struct Design {
   double thinnest = 0.02;  // smallest part radius, sets the grid spacing
 };
 
-Design HumanoidDesign(const Joints& joints, double height, std::mt19937_64& rng) {
+// `style` draws the stylised variations of game characters (bulky or armoured builds,
+// big heads, no head) from its own stream, so the other draws of a seed stay as they were.
+Design HumanoidDesign(const Joints& joints, double height, std::mt19937_64& rng,
+                      std::mt19937_64& style) {
   const double s = height / 1.7;
-  const double girth = Uniform(rng, 0.8, 1.3), arms = Uniform(rng, 0.8, 1.25),
-               legs = Uniform(rng, 0.85, 1.2), belly = Uniform(rng, 0.0, 1.0),
-               chest = Uniform(rng, 0.85, 1.2), head = Uniform(rng, 0.85, 1.2),
-               hips = Uniform(rng, 0.85, 1.3);
+  double girth = Uniform(rng, 0.8, 1.3), arms = Uniform(rng, 0.8, 1.25),
+         legs = Uniform(rng, 0.85, 1.2), belly = Uniform(rng, 0.0, 1.0),
+         chest = Uniform(rng, 0.85, 1.2), head = Uniform(rng, 0.85, 1.2),
+         hips = Uniform(rng, 0.85, 1.3);
   Design d;
+  if (Chance(style, 0.35)) {  // thick limbs and torso, as armoured or cartoon characters
+    const double bulk = Uniform(style, 1.4, 2.0);
+    girth *= std::sqrt(bulk);
+    chest *= std::sqrt(bulk);
+    arms *= bulk;
+    legs *= bulk;
+    d.traits.push_back("bulky");
+  }
+  const bool headless = Chance(style, 0.12);
+  if (!headless && Chance(style, 0.2)) {
+    head *= Uniform(style, 1.35, 1.8);
+    d.traits.push_back("big_head");
+  }
+  const bool armour = Chance(style, 0.3);
   ShapeField& f = d.body;
   f.blend = 0.035 * s;
   f.parts.push_back(Ellipsoid(J(joints, 0) + Vector3d(0, 0.02, -0.01) * s,
@@ -52,8 +69,12 @@ Design HumanoidDesign(const Joints& joints, double height, std::mt19937_64& rng)
                               Vector3d(0.17 * chest, 0.07, 0.08 * girth) * s, 9));
   f.parts.push_back(TaperedCapsule(J(joints, 12), J(joints, 15), 0.05 * s, 0.045 * s, 12));
   const double head_r = 0.1 * head * s;
-  f.parts.push_back(Ellipsoid(J(joints, 15) + Vector3d(0, 0.75 * head_r, 0.1 * head_r),
-                              Vector3d(0.85, 1.1, 0.95) * head_r, 15));
+  if (headless) {
+    d.traits.push_back("headless");
+  } else {
+    f.parts.push_back(Ellipsoid(J(joints, 15) + Vector3d(0, 0.75 * head_r, 0.1 * head_r),
+                                Vector3d(0.85, 1.1, 0.95) * head_r, 15));
+  }
   const bool sleeves = Chance(rng, 0.2);
   for (int side = 0; side < 2; ++side) {
     const double x = side == 0 ? 1.0 : -1.0;
@@ -74,7 +95,20 @@ Design HumanoidDesign(const Joints& joints, double height, std::mt19937_64& rng)
                                      0.04 * s, 0.032 * s, 7 + side));
     f.parts.push_back(Ellipsoid(J(joints, 10 + side) + Vector3d(0, -0.005, 0.03) * s,
                                 Vector3d(0.04, 0.025, 0.055) * s, 10 + side));
+    if (armour) {
+      // Boots and gauntlets widen the body's ends; shoulder plates are separate meshes.
+      f.parts.push_back(TaperedCapsule(J(joints, 7 + side) + Vector3d(0, 0.08, 0) * s,
+                                       J(joints, 10 + side), 0.085 * s * legs, 0.065 * s, 7 + side));
+      f.parts.push_back(TaperedCapsule(J(joints, 18 + side) + 0.4 * (J(joints, 20 + side) - J(joints, 18 + side)),
+                                       J(joints, 20 + side), 0.055 * s * arms, 0.075 * s * arms, 18 + side));
+      Accessory plate;
+      plate.joint = 16 + side;
+      plate.field.parts.push_back(Ellipsoid(J(joints, 16 + side) + Vector3d(0.01 * x, 0.045, 0) * s,
+                                            Vector3d(0.13, 0.065, 0.12) * s * std::sqrt(arms), 16 + side));
+      d.accessories.push_back(plate);
+    }
   }
+  if (armour) d.traits.push_back("armour");
   if (sleeves) d.traits.push_back("wide_sleeves");
   if (Chance(rng, 0.25)) {  // a skirt flaring from the waist to above the knees
     const Vector3d knee = (J(joints, 4) + J(joints, 5)) / 2;
@@ -87,7 +121,7 @@ Design HumanoidDesign(const Joints& joints, double height, std::mt19937_64& rng)
                                  Vector3d(0.15, 0.19, 0.018) * s, 0.012 * s, 0));
     d.traits.push_back("coat_tails");
   }
-  if (Chance(rng, 0.25)) {  // a hat over the top of the head: crown and brim
+  if (Chance(rng, 0.25) && !headless) {  // a hat over the top of the head: crown and brim
     Accessory hat;
     hat.joint = 15;
     const Vector3d top = J(joints, 15) + Vector3d(0, 1.7 * head_r, 0.1 * head_r);
@@ -115,12 +149,23 @@ Design HumanoidDesign(const Joints& joints, double height, std::mt19937_64& rng)
   return d;
 }
 
-Design QuadrupedDesign(const Joints& joints, double size, std::mt19937_64& rng) {
+Design QuadrupedDesign(const Joints& joints, double size, std::mt19937_64& rng,
+                       std::mt19937_64& style) {
   const double s = size;  // body scale from the spine length
-  const double girth = Uniform(rng, 0.75, 1.35), legs = Uniform(rng, 0.8, 1.3),
-               belly = Uniform(rng, 0.0, 1.0), head = Uniform(rng, 0.8, 1.3),
-               tail = Uniform(rng, 0.6, 1.5);
+  double girth = Uniform(rng, 0.75, 1.35), legs = Uniform(rng, 0.8, 1.3),
+         belly = Uniform(rng, 0.0, 1.0), head = Uniform(rng, 0.8, 1.3),
+         tail = Uniform(rng, 0.6, 1.5);
   Design d;
+  if (Chance(style, 0.3)) {  // a heavy build: thick trunk and legs
+    const double bulk = Uniform(style, 1.25, 1.6);
+    girth *= bulk;
+    legs *= std::sqrt(bulk);
+    d.traits.push_back("bulky");
+  }
+  if (Chance(style, 0.2)) {
+    head *= Uniform(style, 1.3, 1.7);
+    d.traits.push_back("big_head");
+  }
   ShapeField& f = d.body;
   f.blend = 0.04 * s;
   const double r = 0.13 * girth * s;
@@ -254,6 +299,7 @@ RestMesh MeshDesign(const KinematicTree& tree, const Joints& joints, const Desig
 
 Character BuildCharacter(const KinematicTree& tree, const std::string& id, uint64_t seed) {
   std::mt19937_64 rng(seed);
+  std::mt19937_64 style(seed ^ 0x9e3779b97f4a7c15ULL);
   Character c;
   c.id = id;
   c.tree = &tree;
@@ -261,8 +307,8 @@ Character BuildCharacter(const KinematicTree& tree, const std::string& id, uint6
   c.rest_joints = RestJoints(tree, SampleLengths(tree, rng));
   const double scale = humanoid ? (c.rest_joints.col(1).maxCoeff() / 1.55)
                                 : (c.rest_joints(3, 2) - c.rest_joints(0, 2)) / 0.8;
-  Design design = humanoid ? HumanoidDesign(c.rest_joints, scale * 1.7, rng)
-                           : QuadrupedDesign(c.rest_joints, scale, rng);
+  Design design = humanoid ? HumanoidDesign(c.rest_joints, scale * 1.7, rng, style)
+                           : QuadrupedDesign(c.rest_joints, scale, rng, style);
   c.traits = design.traits;
 
   const double spacing = std::max(design.thinnest / 1.6, 0.004 * scale);

@@ -30,8 +30,8 @@ namespace posetransfer::pipeline::synth {
 
 struct DatasetOptions {
   uint64_t seed = 20261213;
-  int train_humanoids = 48;
-  int train_quadrupeds = 32;
+  int train_humanoids = 120;
+  int train_quadrupeds = 64;
   int test_humanoids = 12;
   int test_quadrupeds = 8;
   /// Posed training meshes per training identity (random poses and clip frames).

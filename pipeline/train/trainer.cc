@@ -1,6 +1,8 @@
 #include "pipeline/train/trainer.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -18,9 +20,12 @@
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/common/file_io.h"
 #include "pipeline/common/status_macros.h"
+#include "pipeline/data/mesh_record.h"
 #include "pipeline/eval/pair_list.h"
+#include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/geometry/pose_metrics.h"
 #include "pipeline/inference/transfer_with_network.h"
+#include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/render/plot.h"
 #include "pipeline/skeleton/standard_trees.h"
 
@@ -92,6 +97,9 @@ absl::Status TrainConfig::Validate() const {
     return absl::InvalidArgumentError(
         "steps, batch, points (>= 16), learning_rate and the intervals must be positive");
   }
+  if (net.facing_points < 16 || net.facing_neighbours < 1) {
+    return absl::InvalidArgumentError("facing_points must be >= 16 and facing_neighbours >= 1");
+  }
   if (min_points != 0 && (min_points < 16 || min_points > points)) {
     return absl::InvalidArgumentError("min_points must be 0 or in [16, points]");
   }
@@ -120,7 +128,9 @@ std::string TrainConfig::ToJson() const {
                        {{"local_width", net.local_width},
                         {"global_width", net.global_width},
                         {"hidden_width", net.hidden_width},
-                        {"keypoint_neighbours", net.keypoint_neighbours}}},
+                        {"keypoint_neighbours", net.keypoint_neighbours},
+                        {"facing_points", net.facing_points},
+                        {"facing_neighbours", net.facing_neighbours}}},
                       {"loss",
                        {{"keypoint", loss.keypoint},
                         {"skin", loss.skin},
@@ -152,12 +162,12 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
     c.validate_every = 100;
     c.validation_pairs = 4;
   } else if (preset == "default") {
-    c.facing_steps = 1500;
+    c.facing_steps = 6000;
     c.label_steps = 1500;
     c.steps = 600;
     c.batch = 4;
     c.points = 1024;
-    c.min_points = 512;
+    c.min_points = 384;
     c.checkpoint_every = 200;
     c.validate_every = 1000;
     c.validation_pairs = 16;
@@ -182,6 +192,38 @@ double LearningRate(const TrainConfig& config, int64_t step) {
     if (step - begin >= static_cast<int64_t>(f * static_cast<double>(length))) lr *= 0.3;
   }
   return lr;
+}
+
+absl::StatusOr<FacingValidation> ValidateFacing(PoseTransferNet& net, const std::string& root,
+                                                const std::string& list, int count) {
+  PT_ASSIGN_OR_RETURN(const std::vector<PairEntry> pairs, ReadPairList(root, list));
+  const bool was_training = net->is_training();
+  net->eval();
+  FacingValidation v;
+  double error_sum = 0;
+  int turned = 0;
+  for (size_t i = 0; i < pairs.size() && static_cast<int>(i) < count; ++i) {
+    for (const std::string& base : {pairs[i].source, pairs[i].target}) {
+      PT_ASSIGN_OR_RETURN(const AttributedMesh mesh, ReadMeshFile(base + ".drc"));
+      PT_ASSIGN_OR_RETURN(const MeshLabels labels, ReadMeshLabels(base));
+      PT_ASSIGN_OR_RETURN(const CanonicalFrame frame, FitCanonicalFrame(mesh.mesh.V, UpAxis::kPlusY));
+      torch::NoGradGuard no_grad;
+      // The canonical frame only moves and scales: the labels' yaw is the same in it.
+      const at::Tensor estimate =
+          net->Analyze(JointsToTensor(ToCanonical(mesh.mesh.V, frame)).to(at::kFloat)).facing;
+      const at::Tensor label = FacingFromJoints(net->tree(), JointsToTensor(labels.keypoints).to(at::kFloat));
+      const double cos_error = (estimate / estimate.norm().clamp_min(1e-9) * label).sum().item<double>();
+      const double error = std::acos(std::clamp(cos_error, -1.0, 1.0)) * 180.0 / M_PI;
+      error_sum += error;
+      turned += error > 90.0;
+      ++v.meshes;
+    }
+  }
+  if (was_training) net->train();
+  if (v.meshes == 0) return absl::NotFoundError(absl::StrCat("no validation pairs in ", list));
+  v.mean_error_deg = error_sum / v.meshes;
+  v.turned_fraction = static_cast<double>(turned) / v.meshes;
+  return v;
 }
 
 absl::StatusOr<double> ValidationPmd(PoseTransferNet& net, const std::string& root,
@@ -323,6 +365,14 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
     torch::nn::utils::clip_grad_norm_(net->parameters(), 1.0);
     optimizer->step();
     ++step;
+    if (lead && step == config.facing_steps) {
+      absl::StatusOr<FacingValidation> v =
+          ValidateFacing(net, config.data, list, std::max(config.validation_pairs, 1));
+      if (v.ok()) {
+        say(absl::StrFormat("facing on %d held-out meshes: mean error %.1f degrees, %.1f%% turned over 90",
+                            v->meshes, v->mean_error_deg, 100 * v->turned_fraction));
+      }
+    }
     if (lead && step > whole_model_from &&
         ((step - whole_model_from) % config.validate_every == 0 || step == total_steps)) {
       absl::StatusOr<double> val = ValidationPmd(net, config.data, list, config.validation_pairs);
@@ -361,8 +411,14 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
 
   PT_ASSIGN_OR_RETURN(const double val_pmd,
                       ValidationPmd(net, config.data, list, std::max(config.validation_pairs, 1)));
-  nlohmann::json metrics = {{"validation_pmd", val_pmd}, {"validation_list", list},
-                            {"validation_pairs", config.validation_pairs}, {"steps", step}};
+  PT_ASSIGN_OR_RETURN(const FacingValidation facing,
+                      ValidateFacing(net, config.data, list, std::max(config.validation_pairs, 1)));
+  nlohmann::json metrics = {{"validation_pmd", val_pmd},
+                            {"validation_facing_error_deg", facing.mean_error_deg},
+                            {"validation_facing_turned", facing.turned_fraction},
+                            {"validation_list", list},
+                            {"validation_pairs", config.validation_pairs},
+                            {"steps", step}};
   nlohmann::json training = nlohmann::json::parse(config_json);
   training["command"] = absl::StrFormat(
       "posetransfer-train --preset %s --data %s --species %s --name %s --seed %d", config.preset,

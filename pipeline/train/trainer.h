@@ -74,6 +74,19 @@ double LearningRate(const TrainConfig& config, int64_t step);
 absl::StatusOr<PublishedModel> Train(const TrainConfig& config,
                                      const std::function<void(const std::string&)>& progress);
 
+/// How well `net` estimates the facing of held-out meshes: the sources and targets of
+/// the first `count` pairs of ROOT/test/LIST.json, canonicalised as a client's mesh
+/// (full resolution, +Y up), the facing estimate the analysis uses when no forward axis
+/// is given (MeshAnalysis::facing, eval mode) compared with the labelled joints' facing
+/// (FacingFromJoints). Meaningful from the facing warm-up on.
+struct FacingValidation {
+  int meshes = 0;
+  double mean_error_deg = 0;    // mean absolute yaw error, degrees
+  double turned_fraction = 0;   // share of meshes more than 90 degrees off
+};
+absl::StatusOr<FacingValidation> ValidateFacing(PoseTransferNet& net, const std::string& root,
+                                                const std::string& list, int count);
+
 /// Mean PMD (x1e-4) of `net` over the first `count` pairs of ROOT/test/LIST.json at full
 /// resolution.
 absl::StatusOr<double> ValidationPmd(PoseTransferNet& net, const std::string& root,

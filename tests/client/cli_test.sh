@@ -52,6 +52,12 @@ for ext in ply drc glb gltf; do
   same_vertices "$work/ref.obj" "$work/out.$ext"
 done
 
+# meshtool render: one 320-pixel tile per mesh (PNG width 960 = bytes 0 0 3 192).
+expect_code 0 meshtool render "$work/sheet.png" "$src" "$tgt" "$work/ref.obj" --yaw 0
+[[ $(od -An -tu1 -j16 -N4 "$work/sheet.png" | tr -s ' ') == " 0 0 3 192" ]]
+expect_code 2 meshtool render "$work/none.png"
+expect_code 3 meshtool render "$work/none.png" "$work/missing.obj"
+
 # Every format in: the source converted (DRC through edgebreaker, which reorders inside
 # the bitstream) gives the reference's result, vertex for vertex.
 for ext in ply drc glb gltf; do

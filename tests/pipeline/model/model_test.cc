@@ -6,6 +6,7 @@
 
 #include <ATen/ATen.h>
 #include <gmock/gmock.h>
+#include <nlohmann/json.hpp>
 #include <gtest/gtest.h>
 #include <torch/nn.h>
 #include <torch/optim/sgd.h>
@@ -183,6 +184,33 @@ TEST(ModelRepository, PublishLoadAndRefuseDamage) {
   std::filesystem::remove_all(root);
 }
 
+// The facing network's point and neighbour counts travel in the manifest; a manifest
+// without them (versions made before they were options) loads with 256 and 8.
+TEST(ModelRepository, FacingSettingsTravelInTheManifest) {
+  const std::string root = TempDir("facing");
+  PoseTransferNetOptions options{16, 32, 32};
+  options.facing_points = 64;
+  options.facing_neighbours = 4;
+  PoseTransferNet net(Humanoid24Tree(), options);
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v1, PublishModelVersion(root, "h", net, "{}", "{}"));
+  PT_ASSERT_OK_AND_ASSIGN(LoadedModel loaded, LoadModelVersion(v1.directory));
+  EXPECT_EQ(loaded.net->options().facing_points, 64);
+  EXPECT_EQ(loaded.net->options().facing_neighbours, 4);
+  const std::string manifest_path = v1.directory + "/manifest.json";
+  PT_ASSERT_OK_AND_ASSIGN(const std::string text, ReadFileBytes(manifest_path, 1 << 20));
+  nlohmann::json manifest = nlohmann::json::parse(text);
+  manifest["network"].erase("facing_points");
+  manifest["network"].erase("facing_neighbours");
+  ASSERT_TRUE(WriteFileAtomically(manifest_path, manifest.dump()).ok());
+  PT_ASSERT_OK_AND_ASSIGN(LoadedModel old, LoadModelVersion(v1.directory));
+  EXPECT_EQ(old.net->options().facing_points, 256);
+  EXPECT_EQ(old.net->options().facing_neighbours, 8);
+  manifest["network"]["facing_points"] = 3;
+  ASSERT_TRUE(WriteFileAtomically(manifest_path, manifest.dump()).ok());
+  EXPECT_THAT(LoadModelVersion(v1.directory), StatusIs(absl::StatusCode::kInvalidArgument));
+  std::filesystem::remove_all(root);
+}
+
 TEST(PoseTransferRunner, TransfersAnyVertexCountAndRefusesBadMeshes) {
   const std::string root = TempDir("runner");
   PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
@@ -254,8 +282,19 @@ TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
   config.checkpoint_every = 10;
   config.validation_pairs = 1;
   config.threads = 1;
-  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel first, Train(config, nullptr));
+  std::vector<std::string> first_lines;
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel first,
+                          Train(config, [&](const std::string& l) { first_lines.push_back(l); }));
   EXPECT_EQ(first.version, 1);
+  // The facing warm-up ends with the facing error on held-out meshes (both meshes of the
+  // one validation pair), and the manifest keeps it.
+  EXPECT_THAT(first_lines, ::testing::Contains(::testing::HasSubstr("facing on 2 held-out meshes")));
+  PT_ASSERT_OK_AND_ASSIGN(const LoadedModel first_model, LoadModelVersion(first.directory));
+  const nlohmann::json metrics = nlohmann::json::parse(first_model.manifest_json).at("metrics");
+  EXPECT_GE(metrics.at("validation_facing_error_deg").get<double>(), 0.0);
+  EXPECT_LE(metrics.at("validation_facing_error_deg").get<double>(), 180.0);
+  EXPECT_GE(metrics.at("validation_facing_turned").get<double>(), 0.0);
+  EXPECT_LE(metrics.at("validation_facing_turned").get<double>(), 1.0);
   EXPECT_TRUE(std::filesystem::exists(root + "/work/log.csv"));
   EXPECT_TRUE(std::filesystem::exists(root + "/work/loss_curve.png"));
   // Run again with the same configuration (as after a kill): it resumes from the

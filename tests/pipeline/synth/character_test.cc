@@ -1,5 +1,9 @@
 #include "pipeline/synth/character.h"
 
+#include <algorithm>
+#include <set>
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "pipeline/skeleton/standard_trees.h"
@@ -48,6 +52,31 @@ TEST(Character, DeterministicForASeedAndVariedAcrossSeeds) {
   EXPECT_EQ(a.test.mesh.F, b.test.mesh.F);
   EXPECT_EQ(a.test.weights, b.test.weights);
   EXPECT_NE(a.test.mesh.num_vertices(), c.test.mesh.num_vertices());
+}
+
+// The game-character styles appear across seeds, and a headless body ends at the neck.
+TEST(Character, StylesVaryAcrossSeedsAndHeadlessBodiesEndAtTheNeck) {
+  std::set<std::string> seen;
+  int headless = 0;
+  for (uint64_t seed = 0; seed < 40 && (headless == 0 || seen.size() < 4); ++seed) {
+    const Character c = BuildCharacter(Humanoid24Tree(), "s", seed);
+    const auto has = [&](const char* trait) {
+      return std::find(c.traits.begin(), c.traits.end(), trait) != c.traits.end();
+    };
+    for (const char* style : {"bulky", "armour", "big_head", "headless"}) {
+      if (has(style)) seen.insert(style);
+    }
+    if (has("hat")) continue;
+    const double neck = c.rest_joints(15, 1), top = c.test.mesh.V.col(1).maxCoeff();
+    if (has("headless")) {
+      ++headless;
+      EXPECT_LT(top, neck + 0.08) << seed;
+    } else {
+      EXPECT_GT(top, neck + 0.12) << seed;
+    }
+  }
+  EXPECT_EQ(seen.size(), 4u);
+  EXPECT_GT(headless, 0);
 }
 
 }  // namespace
