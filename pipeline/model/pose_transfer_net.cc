@@ -83,6 +83,27 @@ at::Tensor EdgeInputs(const at::Tensor& points, int64_t k) {
   return at::cat({points.unsqueeze(2).expand({b, m, k, 3}), offsets * 10.0}, -1);
 }
 
+at::Tensor ForwardWithMeshFeatures(torch::nn::Sequential& mlp, const std::vector<at::Tensor>& parts) {
+  const torch::nn::LinearImpl& first = *mlp->ptr<torch::nn::LinearImpl>(0);
+  std::vector<at::Tensor> point_parts, point_weights, mesh_parts, mesh_weights;
+  int64_t column = 0;
+  for (const at::Tensor& part : parts) {
+    const int64_t width = part.size(-1);
+    const at::Tensor w = first.weight.narrow(1, column, width);  // (out, width)
+    column += width;
+    (part.dim() == 3 ? point_parts : mesh_parts).push_back(part);
+    (part.dim() == 3 ? point_weights : mesh_weights).push_back(w);
+  }
+  at::Tensor per_mesh = first.bias;  // (out) or (B, out)
+  if (!mesh_parts.empty()) {
+    per_mesh = at::addmm(first.bias, at::cat(mesh_parts, -1), at::cat(mesh_weights, 1).t());
+  }
+  at::Tensor y = at::matmul(at::cat(point_parts, -1), at::cat(point_weights, 1).t()) +
+                 (per_mesh.dim() == 2 ? per_mesh.unsqueeze(1) : per_mesh);
+  for (auto it = mlp->begin() + 1; it != mlp->end(); ++it) y = it->forward<at::Tensor>(y);
+  return y;
+}
+
 at::Tensor BoneDistances(const KinematicTree& tree, const at::Tensor& points,
                          const at::Tensor& joints) {
   const at::Tensor a = joints.unsqueeze(1);                      // (B, 1, K, 3)
@@ -168,7 +189,7 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   m.global = std::get<0>(global_->forward(m.local).max(1));
   const KeypointInputs in = KeypointFeatures(aligned, m);
   const int64_t b = points.size(0), n = in.points.size(1), k = tree_.num_joints();
-  const at::Tensor head = keypoint_head_->forward(in.features).view({b, n, k, 4});
+  const at::Tensor head = ForwardWithMeshFeatures(keypoint_head_, {in.features, in.global}).view({b, n, k, 4});
   // Each keypoint is a soft-argmax over the points, each point voting with an offset.
   const at::Tensor vote = at::softmax(head.select(-1, 0), /*dim=*/1);          // (B, N, K)
   const at::Tensor position = in.points.unsqueeze(2) + head.narrow(-1, 1, 3) * 0.1;  // (B, N, K, 3)
@@ -181,39 +202,25 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
 
 PoseTransferNetImpl::KeypointInputs PoseTransferNetImpl::KeypointFeatures(
     const at::Tensor& aligned, const MeshAnalysis& shared) {
-  const int64_t b = aligned.size(0), g = options_.global_width;
-  if (options_.keypoint_neighbours == 0) {
-    const int64_t n = aligned.size(1);
-    return {aligned, at::cat({shared.local, shared.global.unsqueeze(1).expand({b, n, g})}, -1),
-            shared.global};
-  }
+  if (options_.keypoint_neighbours == 0) return {aligned, shared.local, shared.global};
   const at::Tensor p = EvenlySpaced(aligned, kKeypointPoints);
-  const int64_t m = p.size(1);
   const at::Tensor edges =
       std::get<0>(keypoint_edges_->forward(EdgeInputs(p, options_.keypoint_neighbours)).max(2));
   const at::Tensor global = std::get<0>(keypoint_encoder_->forward(at::cat({p, edges}, -1)).max(1));
-  return {p, at::cat({edges, global.unsqueeze(1).expand({b, m, g})}, -1), global};
+  return {p, edges, global};
 }
 
 at::Tensor PoseTransferNetImpl::Skin(const MeshAnalysis& mesh) {
-  const int64_t b = mesh.points.size(0), n = mesh.points.size(1);
   const at::Tensor distances = BoneDistances(tree_, mesh.points, mesh.keypoints);
-  const at::Tensor features = at::cat(
-      {mesh.local, mesh.global.unsqueeze(1).expand({b, n, options_.global_width}), distances * 10.0},
-      -1);
-  return at::softmax(skin_head_->forward(features), -1);
+  return at::softmax(
+      ForwardWithMeshFeatures(skin_head_, {mesh.local, mesh.global, distances * 10.0}), -1);
 }
 
 at::Tensor PoseTransferNetImpl::Refine(const MeshAnalysis& source, const at::Tensor& coarse) {
-  const int64_t b = coarse.size(0), n = coarse.size(1);
   // The coarse shape's own global feature tells the refiner which pose it is in.
   const at::Tensor coarse_global = std::get<0>(global_->forward(local_->forward(coarse)).max(1));
-  const at::Tensor features =
-      at::cat({coarse, source.points, source.local,
-               source.global.unsqueeze(1).expand({b, n, options_.global_width}),
-               coarse_global.unsqueeze(1).expand({b, n, options_.global_width})},
-              -1);
-  return refine_head_->forward(features);
+  return ForwardWithMeshFeatures(
+      refine_head_, {coarse, source.points, source.local, source.global, coarse_global});
 }
 
 }  // namespace posetransfer::pipeline

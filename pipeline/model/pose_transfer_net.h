@@ -89,7 +89,7 @@ class PoseTransferNetImpl : public torch::nn::Module {
   PoseTransferNetOptions options_;
   struct KeypointInputs {
     at::Tensor points;    // (B, M, 3) the voters
-    at::Tensor features;  // (B, M, local_width + global_width) per voter
+    at::Tensor features;  // (B, M, local_width) per voter
     at::Tensor global;    // (B, global_width)
   };
   // What the detector reads of points (B, N, 3) already turned to face +Z, whose shared
@@ -128,6 +128,12 @@ at::Tensor EdgeInputs(const at::Tensor& points, int64_t k);
 /// Offsets (B, N, k, 3) from each point of `points` (B, N, 3) to its `neighbours`
 /// (B, N, k indices, e.g. from NearestNeighbours).
 at::Tensor NeighbourOffsets(const at::Tensor& points, const at::Tensor& neighbours);
+
+/// `mlp` (its first module a Linear) applied to the rows of cat(parts, -1), where each
+/// part is per point (B, N, C_i) or per mesh (B, C_i, repeated for every point), without
+/// repeating the per-mesh parts N times: their columns of the first layer act once per
+/// mesh. Equal to mlp->forward of the concatenation up to rounding; (B, N, out).
+at::Tensor ForwardWithMeshFeatures(torch::nn::Sequential& mlp, const std::vector<at::Tensor>& parts);
 
 /// Distances (B, N, K) from points (B, N, 3) to the K bone segments of `tree` given its
 /// joints (B, K, 3): bone k runs from joint k to its primary child, or for a leaf along

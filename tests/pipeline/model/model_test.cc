@@ -102,6 +102,25 @@ TEST(Losses, GradientsReachEveryNetwork) {
   }
 }
 
+// Per-mesh features enter the first layer once per mesh; the result is the plain MLP on the
+// concatenation, per-point parts before, between and after the per-mesh ones.
+TEST(PoseTransferNet, MeshFeaturesActOncePerMeshLikeTheirConcatenation) {
+  torch::nn::Sequential mlp(torch::nn::Linear(3 + 4 + 2 + 5, 8), torch::nn::GELU(), torch::nn::Linear(8, 6));
+  const at::Tensor a = at::randn({2, 7, 3}), g = at::randn({2, 4}), d = at::randn({2, 7, 2}),
+                   h = at::randn({2, 5});
+  const at::Tensor plain = mlp->forward(at::cat(
+      {a, g.unsqueeze(1).expand({2, 7, 4}), d, h.unsqueeze(1).expand({2, 7, 5})}, -1));
+  const at::Tensor split = ForwardWithMeshFeatures(mlp, {a, g, d, h});
+  ASSERT_EQ(split.sizes(), plain.sizes());
+  EXPECT_LT((split - plain).abs().max().item<double>(), 1e-5);
+  const at::Tensor rest = at::randn({2, 7, 9});  // per-point parts alone
+  EXPECT_LT((ForwardWithMeshFeatures(mlp, {a, d, rest}) - mlp->forward(at::cat({a, d, rest}, -1)))
+                .abs()
+                .max()
+                .item<double>(),
+            1e-5);
+}
+
 TEST(Losses, CenteredErrorIgnoresTranslationOnly) {
   // The self and cycle terms compare shapes up to translation (the root may move).
   const at::Tensor a = at::randn({2, 50, 3});
