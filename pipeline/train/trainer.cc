@@ -194,6 +194,28 @@ double LearningRate(const TrainConfig& config, int64_t step) {
   return lr;
 }
 
+std::string TrainCommand(const TrainConfig& config) {
+  std::string command = absl::StrFormat(
+      "posetransfer-train --preset %s --data %s --species %s --name %s --seed %d", config.preset,
+      config.data, config.species, config.name, config.seed);
+  const absl::StatusOr<TrainConfig> preset = PresetConfig(config.preset);
+  if (!preset.ok()) return command;
+  auto add = [&](const char* flag, double value, double preset_value) {
+    if (value != preset_value) absl::StrAppend(&command, " --", flag, " ", value);
+  };
+  add("facing_steps", config.facing_steps, preset->facing_steps);
+  add("label_steps", config.label_steps, preset->label_steps);
+  add("steps", config.steps, preset->steps);
+  add("batch", config.batch, preset->batch);
+  add("validation_pairs", config.validation_pairs, preset->validation_pairs);
+  add("facing_points", config.net.facing_points, preset->net.facing_points);
+  add("facing_neighbours", config.net.facing_neighbours, preset->net.facing_neighbours);
+  add("skin_weight", config.loss.skin, preset->loss.skin);
+  add("cycle_weight", config.loss.cycle, preset->loss.cycle);
+  add("self_weight", config.loss.self, preset->loss.self);
+  return command;
+}
+
 absl::StatusOr<FacingValidation> ValidateFacing(PoseTransferNet& net, const std::string& root,
                                                 const std::string& list, int count) {
   PT_ASSIGN_OR_RETURN(const std::vector<PairEntry> pairs, ReadPairList(root, list));
@@ -420,9 +442,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
                             {"validation_pairs", config.validation_pairs},
                             {"steps", step}};
   nlohmann::json training = nlohmann::json::parse(config_json);
-  training["command"] = absl::StrFormat(
-      "posetransfer-train --preset %s --data %s --species %s --name %s --seed %d", config.preset,
-      config.data, config.species, config.name, config.seed);
+  training["command"] = TrainCommand(config);
   net->eval();
   PT_ASSIGN_OR_RETURN(PublishedModel published,
                       PublishModelVersion(config.model_root, config.name, net, training.dump(),

@@ -74,6 +74,10 @@ double LearningRate(const TrainConfig& config, int64_t step);
 absl::StatusOr<PublishedModel> Train(const TrainConfig& config,
                                      const std::function<void(const std::string&)>& progress);
 
+/// The posetransfer-train command line that reproduces `config`: preset, data, species,
+/// name and seed, plus every flag-settable value that differs from the preset.
+std::string TrainCommand(const TrainConfig& config);
+
 /// How well `net` estimates the facing of held-out meshes: the sources and targets of
 /// the first `count` pairs of ROOT/test/LIST.json, canonicalised as a client's mesh
 /// (full resolution, +Y up), the facing estimate the analysis uses when no forward axis

@@ -264,6 +264,21 @@ absl::Status GenerateSmallDataset(const std::string& dir) {
 
 // Each phase starts at the full rate and decays x0.3 at 50, 70, 85 and 95% of itself; an
 // empty phase is skipped.
+// The manifest's command reproduces the run: values changed from the preset become flags.
+TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
+  PT_ASSERT_OK_AND_ASSIGN(TrainConfig config, PresetConfig("default"));
+  config.data = "d";
+  config.name = "q";
+  config.species = "quadruped";
+  EXPECT_EQ(TrainCommand(config),
+            "posetransfer-train --preset default --data d --species quadruped --name q --seed 1");
+  config.facing_steps = 12000;
+  config.loss.cycle = 0;
+  EXPECT_EQ(TrainCommand(config),
+            "posetransfer-train --preset default --data d --species quadruped --name q --seed 1 "
+            "--facing_steps 12000 --cycle_weight 0");
+}
+
 TEST(Trainer, EachPhaseDecaysItsOwnLearningRate) {
   TrainConfig c;
   c.learning_rate = 1.0;
