@@ -134,7 +134,8 @@ int Render(const std::vector<std::string>& args) {
       std::fprintf(stderr, "%s\n", mesh.status().ToString().c_str());
       return kInput;
     }
-    const Eigen::RowVector3f extent = mesh->mesh.V.colwise().maxCoeff() - mesh->mesh.V.colwise().minCoeff();
+    const Eigen::RowVector3f extent =
+        mesh->mesh.V.colwise().maxCoeff() - mesh->mesh.V.colwise().minCoeff();
     height = std::max(height, extent.maxCoeff() * 1.15f);
     meshes.push_back(*std::move(mesh));
   }

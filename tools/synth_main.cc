@@ -87,8 +87,10 @@ int Run() {
                  absl::GetFlag(FLAGS_preset).c_str());
     return 2;
   }
-  if (absl::GetFlag(FLAGS_train_humanoids) > 0) options.train_humanoids = absl::GetFlag(FLAGS_train_humanoids);
-  if (absl::GetFlag(FLAGS_train_quadrupeds) > 0) options.train_quadrupeds = absl::GetFlag(FLAGS_train_quadrupeds);
+  if (absl::GetFlag(FLAGS_train_humanoids) > 0)
+    options.train_humanoids = absl::GetFlag(FLAGS_train_humanoids);
+  if (absl::GetFlag(FLAGS_train_quadrupeds) > 0)
+    options.train_quadrupeds = absl::GetFlag(FLAGS_train_quadrupeds);
   at::set_num_threads(1);
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] {

@@ -35,7 +35,8 @@ ABSL_FLAG(int, threads, 0, "LibTorch threads; 0 = all cores.");
 ABSL_FLAG(int64_t, facing_steps, -1, "Override the preset's facing warm-up steps.");
 ABSL_FLAG(int64_t, label_steps, -1, "Override the preset's label-phase steps (keypoints, facing, skinning; no transfers).");
 ABSL_FLAG(int, facing_points, 0, "Override the facing network's point count (0 = the preset's).");
-ABSL_FLAG(int, facing_neighbours, 0, "Override the facing network's neighbours per point (0 = the preset's).");
+ABSL_FLAG(int, facing_neighbours, 0,
+          "Override the facing network's neighbours per point (0 = the preset's).");
 ABSL_FLAG(int, validation_pairs, -1, "Override the preset's number of validation pairs.");
 ABSL_FLAG(int, batch, 0, "Override the preset's global batch (quadruples per step).");
 ABSL_FLAG(double, skin_weight, -1, "Override the skinning loss weight (ablations: 0).");
@@ -110,7 +111,8 @@ int main(int argc, char** argv) {
   if (absl::GetFlag(FLAGS_validation_pairs) >= 0) {
     config->validation_pairs = absl::GetFlag(FLAGS_validation_pairs);
   }
-  if (absl::GetFlag(FLAGS_facing_points) > 0) config->net.facing_points = absl::GetFlag(FLAGS_facing_points);
+  if (absl::GetFlag(FLAGS_facing_points) > 0)
+    config->net.facing_points = absl::GetFlag(FLAGS_facing_points);
   if (absl::GetFlag(FLAGS_facing_neighbours) > 0) {
     config->net.facing_neighbours = absl::GetFlag(FLAGS_facing_neighbours);
   }

@@ -83,7 +83,8 @@ at::Tensor EdgeInputs(const at::Tensor& points, int64_t k) {
   return at::cat({points.unsqueeze(2).expand({b, m, k, 3}), offsets * 10.0}, -1);
 }
 
-at::Tensor ForwardWithMeshFeatures(torch::nn::Sequential& mlp, const std::vector<at::Tensor>& parts) {
+at::Tensor ForwardWithMeshFeatures(torch::nn::Sequential& mlp,
+                                   const std::vector<at::Tensor>& parts) {
   const torch::nn::LinearImpl& first = *mlp->ptr<torch::nn::LinearImpl>(0);
   std::vector<at::Tensor> point_parts, point_weights, mesh_parts, mesh_weights;
   int64_t column = 0;
@@ -189,7 +190,8 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   m.global = std::get<0>(global_->forward(m.local).max(1));
   const KeypointInputs in = KeypointFeatures(aligned, m);
   const int64_t b = points.size(0), n = in.points.size(1), k = tree_.num_joints();
-  const at::Tensor head = ForwardWithMeshFeatures(keypoint_head_, {in.features, in.global}).view({b, n, k, 4});
+  const at::Tensor head =
+      ForwardWithMeshFeatures(keypoint_head_, {in.features, in.global}).view({b, n, k, 4});
   // Each keypoint is a soft-argmax over the points, each point voting with an offset.
   const at::Tensor vote = at::softmax(head.select(-1, 0), /*dim=*/1);          // (B, N, K)
   const at::Tensor position = in.points.unsqueeze(2) + head.narrow(-1, 1, 3) * 0.1;  // (B, N, K, 3)

@@ -133,7 +133,8 @@ at::Tensor NeighbourOffsets(const at::Tensor& points, const at::Tensor& neighbou
 /// part is per point (B, N, C_i) or per mesh (B, C_i, repeated for every point), without
 /// repeating the per-mesh parts N times: their columns of the first layer act once per
 /// mesh. Equal to mlp->forward of the concatenation up to rounding; (B, N, out).
-at::Tensor ForwardWithMeshFeatures(torch::nn::Sequential& mlp, const std::vector<at::Tensor>& parts);
+at::Tensor ForwardWithMeshFeatures(torch::nn::Sequential& mlp,
+                                   const std::vector<at::Tensor>& parts);
 
 /// Distances (B, N, K) from points (B, N, 3) to the K bone segments of `tree` given its
 /// joints (B, K, 3): bone k runs from joint k to its primary child, or for a leaf along

@@ -98,13 +98,16 @@ Design HumanoidDesign(const Joints& joints, double height, std::mt19937_64& rng,
     if (armour) {
       // Boots and gauntlets widen the body's ends; shoulder plates are separate meshes.
       f.parts.push_back(TaperedCapsule(J(joints, 7 + side) + Vector3d(0, 0.08, 0) * s,
-                                       J(joints, 10 + side), 0.085 * s * legs, 0.065 * s, 7 + side));
-      f.parts.push_back(TaperedCapsule(J(joints, 18 + side) + 0.4 * (J(joints, 20 + side) - J(joints, 18 + side)),
-                                       J(joints, 20 + side), 0.055 * s * arms, 0.075 * s * arms, 18 + side));
+                                       J(joints, 10 + side), 0.085 * s * legs, 0.065 * s,
+                                       7 + side));
+      f.parts.push_back(
+          TaperedCapsule(J(joints, 18 + side) + 0.4 * (J(joints, 20 + side) - J(joints, 18 + side)),
+                         J(joints, 20 + side), 0.055 * s * arms, 0.075 * s * arms, 18 + side));
       Accessory plate;
       plate.joint = 16 + side;
       plate.field.parts.push_back(Ellipsoid(J(joints, 16 + side) + Vector3d(0.01 * x, 0.045, 0) * s,
-                                            Vector3d(0.13, 0.065, 0.12) * s * std::sqrt(arms), 16 + side));
+                                            Vector3d(0.13, 0.065, 0.12) * s * std::sqrt(arms),
+                                            16 + side));
       d.accessories.push_back(plate);
     }
   }

@@ -195,9 +195,9 @@ double LearningRate(const TrainConfig& config, int64_t step) {
 }
 
 std::string TrainCommand(const TrainConfig& config) {
-  std::string command = absl::StrFormat(
-      "posetransfer-train --preset %s --data %s --species %s --name %s --seed %d", config.preset,
-      config.data, config.species, config.name, config.seed);
+  std::string command =
+      absl::StrFormat("posetransfer-train --preset %s --data %s --species %s --name %s --seed %d",
+                      config.preset, config.data, config.species, config.name, config.seed);
   const absl::StatusOr<TrainConfig> preset = PresetConfig(config.preset);
   if (!preset.ok()) return command;
   auto add = [&](const char* flag, double value, double preset_value) {
@@ -228,13 +228,16 @@ absl::StatusOr<FacingValidation> ValidateFacing(PoseTransferNet& net, const std:
     for (const std::string& base : {pairs[i].source, pairs[i].target}) {
       PT_ASSIGN_OR_RETURN(const AttributedMesh mesh, ReadMeshFile(base + ".drc"));
       PT_ASSIGN_OR_RETURN(const MeshLabels labels, ReadMeshLabels(base));
-      PT_ASSIGN_OR_RETURN(const CanonicalFrame frame, FitCanonicalFrame(mesh.mesh.V, UpAxis::kPlusY));
+      PT_ASSIGN_OR_RETURN(const CanonicalFrame frame,
+                          FitCanonicalFrame(mesh.mesh.V, UpAxis::kPlusY));
       torch::NoGradGuard no_grad;
       // The canonical frame only moves and scales: the labels' yaw is the same in it.
       const at::Tensor estimate =
           net->Analyze(JointsToTensor(ToCanonical(mesh.mesh.V, frame)).to(at::kFloat)).facing;
-      const at::Tensor label = FacingFromJoints(net->tree(), JointsToTensor(labels.keypoints).to(at::kFloat));
-      const double cos_error = (estimate / estimate.norm().clamp_min(1e-9) * label).sum().item<double>();
+      const at::Tensor label =
+          FacingFromJoints(net->tree(), JointsToTensor(labels.keypoints).to(at::kFloat));
+      const double cos_error =
+          (estimate / estimate.norm().clamp_min(1e-9) * label).sum().item<double>();
       const double error = std::acos(std::clamp(cos_error, -1.0, 1.0)) * 180.0 / M_PI;
       error_sum += error;
       turned += error > 90.0;
@@ -391,8 +394,9 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
       absl::StatusOr<FacingValidation> v =
           ValidateFacing(net, config.data, list, std::max(config.validation_pairs, 1));
       if (v.ok()) {
-        say(absl::StrFormat("facing on %d held-out meshes: mean error %.1f degrees, %.1f%% turned over 90",
-                            v->meshes, v->mean_error_deg, 100 * v->turned_fraction));
+        say(absl::StrFormat(
+            "facing on %d held-out meshes: mean error %.1f degrees, %.1f%% turned over 90",
+            v->meshes, v->mean_error_deg, 100 * v->turned_fraction));
       }
     }
     if (lead && step > whole_model_from &&

@@ -85,8 +85,8 @@ std::string TrainCommand(const TrainConfig& config);
 /// (FacingFromJoints). Meaningful from the facing warm-up on.
 struct FacingValidation {
   int meshes = 0;
-  double mean_error_deg = 0;    // mean absolute yaw error, degrees
-  double turned_fraction = 0;   // share of meshes more than 90 degrees off
+  double mean_error_deg = 0;   // mean absolute yaw error, degrees
+  double turned_fraction = 0;  // share of meshes more than 90 degrees off
 };
 absl::StatusOr<FacingValidation> ValidateFacing(PoseTransferNet& net, const std::string& root,
                                                 const std::string& list, int count);

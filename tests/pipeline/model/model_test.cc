@@ -105,11 +105,12 @@ TEST(Losses, GradientsReachEveryNetwork) {
 // Per-mesh features enter the first layer once per mesh; the result is the plain MLP on the
 // concatenation, per-point parts before, between and after the per-mesh ones.
 TEST(PoseTransferNet, MeshFeaturesActOncePerMeshLikeTheirConcatenation) {
-  torch::nn::Sequential mlp(torch::nn::Linear(3 + 4 + 2 + 5, 8), torch::nn::GELU(), torch::nn::Linear(8, 6));
+  torch::nn::Sequential mlp(torch::nn::Linear(3 + 4 + 2 + 5, 8), torch::nn::GELU(),
+                            torch::nn::Linear(8, 6));
   const at::Tensor a = at::randn({2, 7, 3}), g = at::randn({2, 4}), d = at::randn({2, 7, 2}),
                    h = at::randn({2, 5});
-  const at::Tensor plain = mlp->forward(at::cat(
-      {a, g.unsqueeze(1).expand({2, 7, 4}), d, h.unsqueeze(1).expand({2, 7, 5})}, -1));
+  const at::Tensor plain = mlp->forward(
+      at::cat({a, g.unsqueeze(1).expand({2, 7, 4}), d, h.unsqueeze(1).expand({2, 7, 5})}, -1));
   const at::Tensor split = ForwardWithMeshFeatures(mlp, {a, g, d, h});
   ASSERT_EQ(split.sizes(), plain.sizes());
   EXPECT_LT((split - plain).abs().max().item<double>(), 1e-5);
@@ -322,7 +323,8 @@ TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
   EXPECT_EQ(first.version, 1);
   // The facing warm-up ends with the facing error on held-out meshes (both meshes of the
   // one validation pair), and the manifest keeps it.
-  EXPECT_THAT(first_lines, ::testing::Contains(::testing::HasSubstr("facing on 2 held-out meshes")));
+  EXPECT_THAT(first_lines,
+              ::testing::Contains(::testing::HasSubstr("facing on 2 held-out meshes")));
   PT_ASSERT_OK_AND_ASSIGN(const LoadedModel first_model, LoadModelVersion(first.directory));
   const nlohmann::json metrics = nlohmann::json::parse(first_model.manifest_json).at("metrics");
   EXPECT_GE(metrics.at("validation_facing_error_deg").get<double>(), 0.0);
