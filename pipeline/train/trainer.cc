@@ -84,6 +84,24 @@ void ReadLossCurves(const std::string& csv_path, std::vector<double>& steps,
   }
 }
 
+// Puts `net` in eval mode for its lifetime and restores the mode it found, also on the
+// early returns of a failed read.
+class EvalModeGuard {
+ public:
+  explicit EvalModeGuard(PoseTransferNet& net) : net_(net), was_training_(net->is_training()) {
+    net_->eval();
+  }
+  ~EvalModeGuard() {
+    if (was_training_) net_->train();
+  }
+  EvalModeGuard(const EvalModeGuard&) = delete;
+  EvalModeGuard& operator=(const EvalModeGuard&) = delete;
+
+ private:
+  PoseTransferNet& net_;
+  const bool was_training_;
+};
+
 }  // namespace
 
 absl::Status TrainConfig::Validate() const {
@@ -219,8 +237,7 @@ std::string TrainCommand(const TrainConfig& config) {
 absl::StatusOr<FacingValidation> ValidateFacing(PoseTransferNet& net, const std::string& root,
                                                 const std::string& list, int count) {
   PT_ASSIGN_OR_RETURN(const std::vector<PairEntry> pairs, ReadPairList(root, list));
-  const bool was_training = net->is_training();
-  net->eval();
+  const EvalModeGuard eval_mode(net);
   FacingValidation v;
   double error_sum = 0;
   int turned = 0;
@@ -244,7 +261,6 @@ absl::StatusOr<FacingValidation> ValidateFacing(PoseTransferNet& net, const std:
       ++v.meshes;
     }
   }
-  if (was_training) net->train();
   if (v.meshes == 0) return absl::NotFoundError(absl::StrCat("no validation pairs in ", list));
   v.mean_error_deg = error_sum / v.meshes;
   v.turned_fraction = static_cast<double>(turned) / v.meshes;
@@ -254,8 +270,7 @@ absl::StatusOr<FacingValidation> ValidateFacing(PoseTransferNet& net, const std:
 absl::StatusOr<double> ValidationPmd(PoseTransferNet& net, const std::string& root,
                                      const std::string& list, int count) {
   PT_ASSIGN_OR_RETURN(const std::vector<PairEntry> pairs, ReadPairList(root, list));
-  const bool was_training = net->is_training();
-  net->eval();
+  const EvalModeGuard eval_mode(net);
   double sum = 0;
   int n = 0;
   for (const PairEntry& p : pairs) {
@@ -268,7 +283,6 @@ absl::StatusOr<double> ValidationPmd(PoseTransferNet& net, const std::string& ro
     sum += pmd * kMetricReportScale;
     ++n;
   }
-  if (was_training) net->train();
   if (n == 0) return absl::NotFoundError(absl::StrCat("no validation pairs in ", list));
   return sum / n;
 }
@@ -435,8 +449,12 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
                             {"total", "keypoint", "skin", "cycle", "self"});
   }
 
-  PT_ASSIGN_OR_RETURN(const double val_pmd,
-                      ValidationPmd(net, config.data, list, std::max(config.validation_pairs, 1)));
+  // The loop validated the final step already unless it was resumed there or failed.
+  double val_pmd = last_val;
+  if (val_pmd < 0) {
+    PT_ASSIGN_OR_RETURN(val_pmd,
+                        ValidationPmd(net, config.data, list, std::max(config.validation_pairs, 1)));
+  }
   PT_ASSIGN_OR_RETURN(const FacingValidation facing,
                       ValidateFacing(net, config.data, list, std::max(config.validation_pairs, 1)));
   nlohmann::json metrics = {{"validation_pmd", val_pmd},
