@@ -1,5 +1,6 @@
 // Per-request cost of the shipped humanoid model on this machine: one transfer of two
-// ~7k-vertex meshes through PoseTransferRunner, and the parts a cached source skips.
+// ~7k-vertex meshes through PoseTransferRunner, and its parts (a cached source skips its
+// analysis).
 //   build/bin/transfer_benchmark [--benchmark_filter=...]
 // Reads models/humanoid/1 and samples/ relative to the project root (compiled in).
 #include <benchmark/benchmark.h>
@@ -49,19 +50,26 @@ void BM_TransferTwoMeshes(benchmark::State& state) {
 }
 BENCHMARK(BM_TransferTwoMeshes)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-void BM_AnalyzeOneMesh(benchmark::State& state) {
+// One mesh as a source (keypoints, twists, per-point encoding, skinning weights) or as
+// a target (keypoints and twists only).
+void BM_AnalyzeOneMesh(benchmark::State& state, AnalysisRole role) {
   const Fixture* f = Load();
   for (auto _ : state) {
-    auto a = f->runner->Analyze(f->target, {});
+    auto a = f->runner->Analyze(f->target, {}, role);
     benchmark::DoNotOptimize(a);
   }
 }
-BENCHMARK(BM_AnalyzeOneMesh)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_AnalyzeOneMesh, source, AnalysisRole::kSource)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_AnalyzeOneMesh, target, AnalysisRole::kTarget)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_TransferCachedSource(benchmark::State& state) {
   const Fixture* f = Load();
   auto s = f->runner->Analyze(f->source, {});
-  auto t = f->runner->Analyze(f->target, {});
+  auto t = f->runner->Analyze(f->target, {}, AnalysisRole::kTarget);
   for (auto _ : state) {
     auto r = f->runner->Transfer(*s->analysis, *t->analysis, {});
     benchmark::DoNotOptimize(r);

@@ -15,6 +15,7 @@ namespace posetransfer::server {
 namespace {
 
 using pipeline::AnalysisResult;
+using pipeline::AnalysisRole;
 
 double MillisSince(absl::Time start) { return absl::ToDoubleMilliseconds(absl::Now() - start); }
 
@@ -126,12 +127,15 @@ absl::Status FillTransfer(const pipeline::Mesh& source, const pipeline::RunnerRe
   return absl::OkStatus();
 }
 
-// Decodes, then analyses (or finds in the cache) one mesh of a request.
+// Analyses one decoded mesh of a request. A source (reused across requests: a motion, a
+// character retargeted many times) is looked up in and kept in the cache; a target is
+// analysed without skinning weights and not cached.
 absl::StatusOr<std::shared_ptr<const AnalysisResult>> AnalyzeMesh(
     const ServableHandle& model, const v1::Mesh& proto, const DecodedMesh& mesh,
-    const std::string& field, AnalysisCache& cache, MetricsRegistry& metrics, bool use_cache,
-    v1::Timings& timings) {
+    const std::string& field, AnalysisCache& cache, MetricsRegistry& metrics,
+    AnalysisRole role, v1::Timings& timings) {
   const absl::Time start = absl::Now();
+  const bool use_cache = role == AnalysisRole::kSource;
   std::string key;
   if (use_cache) {
     key = AnalysisCache::Key(model.name, model.version, proto.up_axis(), proto.forward_axis(),
@@ -143,7 +147,7 @@ absl::StatusOr<std::shared_ptr<const AnalysisResult>> AnalyzeMesh(
     }
     metrics.Increment("posetransfer_analysis_cache_total", {{"result", "miss"}});
   }
-  absl::StatusOr<AnalysisResult> a = model.runner->Analyze(mesh.mesh, mesh.orientation);
+  absl::StatusOr<AnalysisResult> a = model.runner->Analyze(mesh.mesh, mesh.orientation, role);
   if (!a.ok()) return WithField(a.status(), field);
   auto shared = std::make_shared<const AnalysisResult>(*std::move(a));
   if (use_cache) cache.Insert(key, shared);
@@ -167,10 +171,10 @@ absl::Status RequestHandler::Transfer(const v1::TransferRequest& request,
   timings.set_decode_ms(MillisSince(start));
   PT_RETURN_IF_ERROR(call.check());
   PT_ASSIGN_OR_RETURN(const auto s, AnalyzeMesh(model, request.source(), source, "source", cache_,
-                                                metrics_, /*use_cache=*/true, timings));
+                                                metrics_, AnalysisRole::kSource, timings));
   PT_RETURN_IF_ERROR(call.check());
   PT_ASSIGN_OR_RETURN(const auto t, AnalyzeMesh(model, request.target(), target, "target", cache_,
-                                                metrics_, /*use_cache=*/false, timings));
+                                                metrics_, AnalysisRole::kTarget, timings));
   PT_RETURN_IF_ERROR(call.check());
   const absl::Time transfer_start = absl::Now();
   pipeline::TransferOptions options;
@@ -206,7 +210,7 @@ absl::Status RequestHandler::TransferMotion(
   v1::Timings source_timings;
   source_timings.set_decode_ms(MillisSince(start));
   PT_ASSIGN_OR_RETURN(const auto s, AnalyzeMesh(model, request.source(), source, "source", cache_,
-                                                metrics_, /*use_cache=*/true, source_timings));
+                                                metrics_, AnalysisRole::kSource, source_timings));
   pipeline::TransferOptions options;
   options.keep_source_orientation = request.options().keep_source_orientation();
   for (int i = 0; i < request.targets_size(); ++i) {
@@ -219,7 +223,7 @@ absl::Status RequestHandler::TransferMotion(
     PT_ASSIGN_OR_RETURN(const DecodedMesh target, DecodeMesh(request.targets(i), field, limits_));
     timings.set_decode_ms(timings.decode_ms() + MillisSince(frame_start));
     PT_ASSIGN_OR_RETURN(const auto t, AnalyzeMesh(model, request.targets(i), target, field, cache_,
-                                                  metrics_, /*use_cache=*/false, timings));
+                                                  metrics_, AnalysisRole::kTarget, timings));
     const absl::Time transfer_start = absl::Now();
     PT_ASSIGN_OR_RETURN(const pipeline::RunnerResult r,
                         model.runner->Transfer(*s->analysis, *t->analysis, options));
@@ -248,7 +252,7 @@ absl::Status RequestHandler::Analyze(const v1::AnalyzeRequest& request,
   timings.set_decode_ms(MillisSince(start));
   PT_RETURN_IF_ERROR(call.check());
   PT_ASSIGN_OR_RETURN(const auto a, AnalyzeMesh(model, request.mesh(), mesh, "mesh", cache_,
-                                                metrics_, /*use_cache=*/true, timings));
+                                                metrics_, AnalysisRole::kSource, timings));
   FillKeypoints(a->keypoints, *model.runner, *response.mutable_keypoints());
   FillWeights(a->weights, names, format, *response.mutable_weights());
   FillModel(model, *response.mutable_model());

@@ -19,6 +19,7 @@ posetransfer_add_test(geometry_test LABEL notorch
     pipeline/geometry/kd_tree_test.cc
     pipeline/geometry/mesh_test.cc
     pipeline/geometry/pose_metrics_test.cc
+    pipeline/geometry/surface_samples_test.cc
     pipeline/geometry/unique_edges_test.cc
   LIBS posetransfer_geometry posetransfer_codec)
 

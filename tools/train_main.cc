@@ -37,6 +37,12 @@ ABSL_FLAG(int64_t, label_steps, -1, "Override the preset's label-phase steps (ke
 ABSL_FLAG(int, facing_points, 0, "Override the facing network's point count (0 = the preset's).");
 ABSL_FLAG(int, facing_neighbours, 0,
           "Override the facing network's neighbours per point (0 = the preset's).");
+ABSL_FLAG(int, surface_samples, -1,
+          "Override the surface points the facing network and detector read of a client's mesh "
+          "(0 = its vertices).");
+ABSL_FLAG(double, surface_fraction, -1,
+          "Override the share of training identities sampled on their surface instead of as "
+          "a vertex subset.");
 ABSL_FLAG(int, validation_pairs, -1, "Override the preset's number of validation pairs.");
 ABSL_FLAG(int, batch, 0, "Override the preset's global batch (quadruples per step).");
 ABSL_FLAG(double, skin_weight, -1, "Override the skinning loss weight (ablations: 0).");
@@ -113,6 +119,12 @@ int main(int argc, char** argv) {
   }
   if (absl::GetFlag(FLAGS_facing_points) > 0)
     config->net.facing_points = absl::GetFlag(FLAGS_facing_points);
+  if (absl::GetFlag(FLAGS_surface_samples) >= 0) {
+    config->net.surface_samples = absl::GetFlag(FLAGS_surface_samples);
+  }
+  if (absl::GetFlag(FLAGS_surface_fraction) >= 0) {
+    config->augment.surface_fraction = absl::GetFlag(FLAGS_surface_fraction);
+  }
   if (absl::GetFlag(FLAGS_facing_neighbours) > 0) {
     config->net.facing_neighbours = absl::GetFlag(FLAGS_facing_neighbours);
   }

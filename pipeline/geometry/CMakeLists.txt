@@ -3,6 +3,7 @@ add_library(posetransfer_geometry
   kd_tree.cc
   mesh.cc
   pose_metrics.cc
+  surface_samples.cc
   unique_edges.cc)
 target_include_directories(posetransfer_geometry PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posetransfer_geometry

@@ -8,6 +8,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "pipeline/common/status_macros.h"
+#include "pipeline/geometry/surface_samples.h"
 #include "pipeline/inference/transfer_with_network.h"
 #include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/model/model_repository.h"
@@ -20,7 +21,7 @@ class MeshAnalysisHandle {
   MeshAnalysisHandle(MeshAnalysis analysis, at::Tensor weights, CanonicalFrame frame)
       : analysis(std::move(analysis)), weights(std::move(weights)), frame(std::move(frame)) {}
   const MeshAnalysis analysis;  // canonical frame, batch of one
-  const at::Tensor weights;     // (1, N, K)
+  const at::Tensor weights;     // (1, N, K); undefined for AnalysisRole::kTarget
   const CanonicalFrame frame;
 };
 
@@ -60,9 +61,19 @@ auto CatchTorch(const char* what, F&& f) -> decltype(f()) {
 
 }  // namespace
 
+NetworkInputs CanonicalInputs(const PoseTransferNet& net, const Mesh& mesh,
+                              const CanonicalFrame& frame) {
+  NetworkInputs in;
+  in.points = PointsTensor(ToCanonical(mesh.V, frame));
+  if (net->options().surface_samples > 0) {
+    in.samples = PointsTensor(ToCanonical(SurfaceSamples(mesh, net->options().surface_samples), frame));
+  }
+  return in;
+}
+
 absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Mesh& mesh,
                                                   const MeshOrientation& orientation,
-                                                  const MeshLimits& limits) {
+                                                  AnalysisRole role, const MeshLimits& limits) {
   PT_RETURN_IF_ERROR(mesh.Validate(limits));
   PT_ASSIGN_OR_RETURN(CanonicalFrame frame, FitCanonicalFrame(mesh.V, orientation.up));
   std::optional<Eigen::Vector2d> yaw;
@@ -75,11 +86,16 @@ absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Me
     if (yaw.has_value()) {
       facing = at::tensor({static_cast<float>(yaw->x()), static_cast<float>(yaw->y())}).view({1, 2});
     }
-    MeshAnalysis m = net->Analyze(PointsTensor(ToCanonical(mesh.V, frame)), facing);
-    at::Tensor weights = net->Skin(m);
+    const bool source = role == AnalysisRole::kSource;
+    const NetworkInputs in = CanonicalInputs(net, mesh, frame);
+    MeshAnalysis m = net->Analyze(in.points, facing, source, in.samples);
+    at::Tensor weights;
     AnalysisResult out;
     out.keypoints = FromCanonical(ToVertices(m.keypoints), frame).cast<double>();
-    out.weights = ToWeights(weights);
+    if (source) {
+      weights = net->Skin(m);
+      out.weights = ToWeights(weights);
+    }
     if (!out.keypoints.allFinite() || !out.weights.allFinite()) {
       return absl::InternalError("the model produced non-finite keypoints or weights");
     }
@@ -93,6 +109,10 @@ absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net,
                                                  const MeshAnalysisHandle& source,
                                                  const MeshAnalysisHandle& target,
                                                  const TransferOptions& options) {
+  if (!source.weights.defined()) {
+    return absl::FailedPreconditionError(
+        "the source was analysed as a target only (AnalysisRole::kTarget): analyse it as a source");
+  }
   return CatchTorch("transfer", [&]() -> absl::StatusOr<RunnerResult> {
     torch::NoGradGuard no_grad;
     const TransferResult r = TransferPose(net, source.analysis, target.analysis, source.weights,
@@ -117,8 +137,10 @@ absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net, const Mes
                                                  const TransferOptions& options,
                                                  const MeshLimits& limits,
                                                  const MeshOrientation& orientation) {
-  PT_ASSIGN_OR_RETURN(const AnalysisResult s, AnalyzeWithNetwork(net, source, orientation, limits));
-  PT_ASSIGN_OR_RETURN(const AnalysisResult t, AnalyzeWithNetwork(net, target, orientation, limits));
+  PT_ASSIGN_OR_RETURN(const AnalysisResult s, AnalyzeWithNetwork(net, source, orientation,
+                                                                  AnalysisRole::kSource, limits));
+  PT_ASSIGN_OR_RETURN(const AnalysisResult t, AnalyzeWithNetwork(net, target, orientation,
+                                                                  AnalysisRole::kTarget, limits));
   return TransferWithNetwork(net, *s.analysis, *t.analysis, options);
 }
 
@@ -157,9 +179,10 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
 }
 
 absl::StatusOr<AnalysisResult> PoseTransferRunner::Analyze(const Mesh& mesh,
-                                                           const MeshOrientation& orientation) const {
+                                                           const MeshOrientation& orientation,
+                                                           AnalysisRole role) const {
   PoseTransferNet net = state_->model.net;
-  return AnalyzeWithNetwork(net, mesh, orientation, state_->options.limits);
+  return AnalyzeWithNetwork(net, mesh, orientation, role, state_->options.limits);
 }
 
 absl::StatusOr<RunnerResult> PoseTransferRunner::Transfer(const MeshAnalysisHandle& source,

@@ -33,6 +33,13 @@ struct TransferOptions {
   bool keep_source_orientation = false;
 };
 
+/// What an analysis is for. A source needs the per-point encoding and skinning weights;
+/// a target only its keypoints and twists (about half the cost of a source's analysis).
+enum class AnalysisRole {
+  kSource,  // can be the source or the target of a transfer
+  kTarget,  // can only be a target; AnalysisResult::weights is empty
+};
+
 /// One mesh as the networks see it: its canonical frame, keypoints, twists, features and
 /// skinning weights. Immutable once made, so one analysis can serve many transfers
 /// (a motion, or a cache of repeated sources) from several threads.
@@ -41,7 +48,8 @@ class MeshAnalysisHandle;
 struct AnalysisResult {
   std::shared_ptr<const MeshAnalysisHandle> analysis;
   Keypoints keypoints;      // K by 3, the mesh's own frame and units
-  AttributeValues weights;  // #V by K, rows sum to 1, column k = bone of joint k
+  AttributeValues weights;  // #V by K, rows sum to 1, column k = bone of joint k (0 by 0
+                            // for AnalysisRole::kTarget)
 };
 
 struct RunnerResult {
@@ -62,13 +70,15 @@ class PoseTransferRunner {
   PoseTransferRunner(const PoseTransferRunner&) = delete;
   PoseTransferRunner& operator=(const PoseTransferRunner&) = delete;
 
-  /// Keypoints and skinning weights of `mesh` (its up axis and, when known, the axis it
-  /// faces: then the facing is not estimated). InvalidArgument / ResourceExhausted for
-  /// meshes that fail Validate() or a forward axis not perpendicular to up, Internal if
-  /// the networks fail.
-  absl::StatusOr<AnalysisResult> Analyze(const Mesh& mesh, const MeshOrientation& orientation) const;
+  /// Keypoints and (for a source) skinning weights of `mesh` (its up axis and, when
+  /// known, the axis it faces: then the facing is not estimated). InvalidArgument /
+  /// ResourceExhausted for meshes that fail Validate() or a forward axis not perpendicular
+  /// to up, Internal if the networks fail.
+  absl::StatusOr<AnalysisResult> Analyze(const Mesh& mesh, const MeshOrientation& orientation,
+                                         AnalysisRole role = AnalysisRole::kSource) const;
 
   /// The analysed source in the analysed target's pose (both from this runner).
+  /// FailedPrecondition if `source` was analysed as AnalysisRole::kTarget.
   absl::StatusOr<RunnerResult> Transfer(const MeshAnalysisHandle& source,
                                         const MeshAnalysisHandle& target,
                                         const TransferOptions& options) const;

@@ -9,12 +9,22 @@
 
 namespace posetransfer::pipeline {
 
+/// What `net` reads of `mesh` in its canonical `frame` (ToCanonical): the vertices
+/// (1, #V, 3) and, for a model that reads surface samples, SurfaceSamples (1, S, 3;
+/// undefined otherwise). Floats.
+struct NetworkInputs {
+  at::Tensor points, samples;
+};
+NetworkInputs CanonicalInputs(const PoseTransferNet& net, const Mesh& mesh,
+                              const CanonicalFrame& frame);
+
 /// Validate()s `mesh` with `limits`, canonicalises it (`orientation.up` in) and runs the
-/// keypoint, twist and skinning networks under NoGradGuard; a known forward axis replaces
-/// the facing estimate (InvalidArgument when it is not perpendicular to up). The caller
-/// owns thread settings.
+/// keypoint, twist and (for AnalysisRole::kSource) skinning networks under NoGradGuard;
+/// a known forward axis replaces the facing estimate (InvalidArgument when it is not
+/// perpendicular to up). The caller owns thread settings.
 absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Mesh& mesh,
                                                   const MeshOrientation& orientation,
+                                                  AnalysisRole role = AnalysisRole::kSource,
                                                   const MeshLimits& limits = {});
 
 /// IK, FK, LBS and refinement of two analyses made by `net`; output in the source's frame.
@@ -23,7 +33,7 @@ absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net,
                                                  const MeshAnalysisHandle& target,
                                                  const TransferOptions& options);
 
-/// Both steps for two meshes in the same `orientation`.
+/// Both steps for two meshes in the same `orientation` (the target as AnalysisRole::kTarget).
 absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net, const Mesh& source,
                                                  const Mesh& target,
                                                  const TransferOptions& options,

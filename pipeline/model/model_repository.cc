@@ -78,7 +78,8 @@ absl::StatusOr<PublishedModel> PublishModelVersion(const std::string& root,
                          {"hidden_width", net->options().hidden_width},
                          {"keypoint_neighbours", net->options().keypoint_neighbours},
                          {"facing_points", net->options().facing_points},
-                         {"facing_neighbours", net->options().facing_neighbours}};
+                         {"facing_neighbours", net->options().facing_neighbours},
+                         {"surface_samples", net->options().surface_samples}};
   manifest["training"] = nlohmann::json::parse(training_json.empty() ? "{}" : training_json);
   manifest["metrics"] = nlohmann::json::parse(metrics_json.empty() ? "{}" : metrics_json);
   manifest["files"] = {{"model.pt", {{"sha256", Sha256Hex(model_bytes)},
@@ -117,9 +118,9 @@ absl::StatusOr<LoadedModel> LoadModelVersion(const std::string& directory) {
     options.keypoint_neighbours = manifest.at("network").value("keypoint_neighbours", 0);
     options.facing_points = manifest.at("network").value("facing_points", 256);
     options.facing_neighbours = manifest.at("network").value("facing_neighbours", 8);
-    if (options.facing_points < 16 || options.facing_neighbours < 1) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(manifest_path, ": facing_points must be >= 16 and facing_neighbours >= 1"));
+    options.surface_samples = manifest.at("network").value("surface_samples", 0);
+    if (const absl::Status s = options.Validate(); !s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat(manifest_path, ": ", s.message()));
     }
     for (const auto& [file, info] : manifest.at("files").items()) {
       const std::string path = (fs::path(directory) / file).string();

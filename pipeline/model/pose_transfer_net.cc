@@ -70,6 +70,19 @@ at::Tensor NeighbourOffsets(const at::Tensor& points, const at::Tensor& neighbou
   return gathered - points.unsqueeze(2);
 }
 
+absl::Status PoseTransferNetOptions::Validate() const {
+  if (local_width < 1 || global_width < 1 || hidden_width < 1 || keypoint_neighbours < 0) {
+    return absl::InvalidArgumentError("network widths must be positive, keypoint_neighbours >= 0");
+  }
+  if (facing_points < 16 || facing_neighbours < 1) {
+    return absl::InvalidArgumentError("facing_points must be >= 16 and facing_neighbours >= 1");
+  }
+  if (surface_samples != 0 && surface_samples < 16) {
+    return absl::InvalidArgumentError("surface_samples must be 0 (read the vertices) or >= 16");
+  }
+  return absl::OkStatus();
+}
+
 at::Tensor EvenlySpaced(const at::Tensor& points, int64_t count) {
   const int64_t n = points.size(1);
   if (n <= count) return points;
@@ -150,16 +163,23 @@ at::Tensor PoseTransferNetImpl::FacingLogits(const at::Tensor& points) {
 }
 
 at::Tensor PoseTransferNetImpl::FacingLogitsOverTurns(const at::Tensor& points) {
-  const int64_t b = points.size(0);
+  const int64_t b = points.size(0), n = points.size(1), m = options_.facing_points;
+  // Interleaved subsets: points o, o + stride, ... (each spread like the whole).
+  const int64_t stride = std::max<int64_t>(1, n / m);
+  const int64_t subsets = std::min(stride, kFacingSubsets);
   std::vector<at::Tensor> turned;
   for (int64_t t = 0; t < kFacingTurns; ++t) {
     const double angle = t * (2 * M_PI / kFacingTurns);
     const at::Tensor cs = at::tensor({std::cos(angle), std::sin(angle)}, points.options()).view({1, 2});
-    // Rows p R^T turn the points, and their facing, by `angle`.
-    turned.push_back(at::matmul(points, YawRotation(cs).transpose(-1, -2)));
+    for (int64_t o = 0; o < subsets; ++o) {
+      const at::Tensor subset = subsets == 1 ? points : points.slice(1, o, n, stride).narrow(1, 0, m);
+      // Rows p R^T turn the points, and their facing, by `angle`.
+      turned.push_back(at::matmul(subset, YawRotation(cs).transpose(-1, -2)));
+    }
   }
-  const at::Tensor log_p =
-      at::log_softmax(FacingLogits(at::cat(turned, 0)), -1).view({kFacingTurns, b, kFacingBins});
+  const at::Tensor log_p = at::log_softmax(FacingLogits(at::cat(turned, 0)), -1)
+                               .view({kFacingTurns, subsets, b, kFacingBins})
+                               .mean(1);
   // Turn t moves bin i to bin i + shift: its score for bin i sits at i + shift.
   at::Tensor sum = at::zeros({b, kFacingBins}, points.options());
   for (int64_t t = 0; t < kFacingTurns; ++t) {
@@ -168,10 +188,12 @@ at::Tensor PoseTransferNetImpl::FacingLogitsOverTurns(const at::Tensor& points) 
   return sum / kFacingTurns;
 }
 
-MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Tensor& facing) {
+MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Tensor& facing,
+                                          bool encode_points, const at::Tensor& samples) {
   MeshAnalysis m;
   m.points = points;
-  m.facing_logits = is_training() ? FacingLogits(points) : FacingLogitsOverTurns(points);
+  const at::Tensor& read = samples.defined() ? samples : points;
+  m.facing_logits = is_training() ? FacingLogits(read) : FacingLogitsOverTurns(read);
   {
     // The best bin, refined by the circular mean of it and its two neighbours.
     const at::Tensor centres =
@@ -186,9 +208,14 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   // Turn the points to face +Z: rows p R = (R^T p)^T.
   const at::Tensor R = YawRotation(facing.defined() ? facing : m.facing.detach());
   const at::Tensor aligned = at::matmul(points, R);
-  m.local = local_->forward(aligned);
-  m.global = std::get<0>(global_->forward(m.local).max(1));
-  const KeypointInputs in = KeypointFeatures(aligned, m);
+  if (encode_points || options_.keypoint_neighbours == 0) {
+    m.local = local_->forward(aligned);
+    m.global = std::get<0>(global_->forward(m.local).max(1));
+  }
+  // (A detector without its own encoder reads the shared encoding of `points`.)
+  const bool own_encoder = options_.keypoint_neighbours > 0;
+  const KeypointInputs in =
+      KeypointFeatures(own_encoder && samples.defined() ? at::matmul(samples, R) : aligned, m);
   const int64_t b = points.size(0), n = in.points.size(1), k = tree_.num_joints();
   const at::Tensor head =
       ForwardWithMeshFeatures(keypoint_head_, {in.features, in.global}).view({b, n, k, 4});

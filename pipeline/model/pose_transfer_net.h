@@ -9,6 +9,8 @@
 
 #include <torch/nn.h>
 
+#include "absl/status/status.h"
+
 #include "pipeline/skeleton/kinematic_tree.h"
 
 namespace posetransfer::pipeline {
@@ -28,6 +30,13 @@ struct PoseTransferNetOptions {
   /// features (also the values of models made before these were options).
   int facing_points = 256;
   int facing_neighbours = 8;
+  /// Points spread evenly over a client's mesh (SurfaceSamples) that the facing network
+  /// and the keypoint detector read instead of its vertices, whose density varies from
+  /// mesh to mesh; 0 = the vertices (models made before this option).
+  int surface_samples = 1024;
+
+  /// InvalidArgument naming the first bad value.
+  absl::Status Validate() const;
 };
 
 /// What the networks see of one mesh; every tensor is in that mesh's canonical frame.
@@ -46,6 +55,8 @@ struct MeshAnalysis {
 /// instead of averaging to nothing, as a regressed (cos, sin) would).
 inline constexpr int kFacingBins = 16;
 inline constexpr int64_t kFacingTurns = 8;  // divides kFacingBins
+/// Most disjoint point subsets the facing estimate outside training averages over.
+inline constexpr int64_t kFacingSubsets = 4;
 /// Points the keypoint detector's edge encoder sees (evenly spaced in input order).
 inline constexpr int64_t kKeypointPoints = 1024;
 static_assert(kFacingBins % kFacingTurns == 0);
@@ -61,7 +72,14 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// `facing` (B, 2), when defined, replaces the estimate for that turn (training feeds
   /// the labelled facing there); the estimate is still returned in MeshAnalysis::facing.
   /// Outside training (eval()) the facing comes from FacingLogitsOverTurns.
-  MeshAnalysis Analyze(const at::Tensor& points, const at::Tensor& facing = at::Tensor());
+  /// Without `encode_points` the per-point encoding (MeshAnalysis::local and ::global) is
+  /// left undefined where the detector does not read it: such an analysis can be the
+  /// target of a transfer but not its source (Skin and Refine read the encoding).
+  /// `samples` (B, S, 3), when defined, are what the facing network and (when it has its
+  /// own encoder) the keypoint detector read instead of `points`: SurfaceSamples of the
+  /// mesh (options().surface_samples of them).
+  MeshAnalysis Analyze(const at::Tensor& points, const at::Tensor& facing = at::Tensor(),
+                       bool encode_points = true, const at::Tensor& samples = at::Tensor());
 
   /// Scores (B, kFacingBins) of the facing yaw bins of points (B, N, 3), from local
   /// k-NN geometry of up to options().facing_points of them (evenly spaced in input order).
@@ -69,8 +87,10 @@ class PoseTransferNetImpl : public torch::nn::Module {
 
   /// Mean log-probabilities (B, kFacingBins) of FacingLogits over the points turned by
   /// kFacingTurns multiples of 2 pi / kFacingTurns, each mapped back to the input's
-  /// bins: the estimate Analyze uses outside training (a test-time ensemble that makes
-  /// the classifier's answer closer to rotation-equivariant).
+  /// bins, and over up to kFacingSubsets interleaved subsets of facing_points points
+  /// (as many as the N points hold): the estimate Analyze uses outside training (a
+  /// test-time ensemble that makes the classifier's answer closer to rotation-equivariant
+  /// and less dependent on which points it reads).
   at::Tensor FacingLogitsOverTurns(const at::Tensor& points);
 
   /// Skinning network F^S: weights (B, N, K), rows summing to 1 (softmax), column k for

@@ -115,8 +115,9 @@ absl::Status TrainConfig::Validate() const {
     return absl::InvalidArgumentError(
         "steps, batch, points (>= 16), learning_rate and the intervals must be positive");
   }
-  if (net.facing_points < 16 || net.facing_neighbours < 1) {
-    return absl::InvalidArgumentError("facing_points must be >= 16 and facing_neighbours >= 1");
+  PT_RETURN_IF_ERROR(net.Validate());
+  if (!(augment.surface_fraction >= 0 && augment.surface_fraction <= 1)) {
+    return absl::InvalidArgumentError("surface_fraction must be in [0, 1]");
   }
   if (min_points != 0 && (min_points < 16 || min_points > points)) {
     return absl::InvalidArgumentError("min_points must be 0 or in [16, points]");
@@ -148,7 +149,8 @@ std::string TrainConfig::ToJson() const {
                         {"hidden_width", net.hidden_width},
                         {"keypoint_neighbours", net.keypoint_neighbours},
                         {"facing_points", net.facing_points},
-                        {"facing_neighbours", net.facing_neighbours}}},
+                        {"facing_neighbours", net.facing_neighbours},
+                        {"surface_samples", net.surface_samples}}},
                       {"loss",
                        {{"keypoint", loss.keypoint},
                         {"skin", loss.skin},
@@ -161,7 +163,8 @@ std::string TrainConfig::ToJson() const {
                       {"augment",
                        {{"max_anisotropy", augment.max_anisotropy},
                         {"noise", augment.noise},
-                        {"random_yaw", augment.random_yaw}}}};
+                        {"random_yaw", augment.random_yaw},
+                        {"surface_fraction", augment.surface_fraction}}}};
   return j.dump();
 }
 
@@ -180,7 +183,7 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
     c.validate_every = 100;
     c.validation_pairs = 4;
   } else if (preset == "default") {
-    c.facing_steps = 6000;
+    c.facing_steps = 12000;
     c.label_steps = 1500;
     c.steps = 600;
     c.batch = 4;
@@ -228,6 +231,8 @@ std::string TrainCommand(const TrainConfig& config) {
   add("validation_pairs", config.validation_pairs, preset->validation_pairs);
   add("facing_points", config.net.facing_points, preset->net.facing_points);
   add("facing_neighbours", config.net.facing_neighbours, preset->net.facing_neighbours);
+  add("surface_samples", config.net.surface_samples, preset->net.surface_samples);
+  add("surface_fraction", config.augment.surface_fraction, preset->augment.surface_fraction);
   add("skin_weight", config.loss.skin, preset->loss.skin);
   add("cycle_weight", config.loss.cycle, preset->loss.cycle);
   add("self_weight", config.loss.self, preset->loss.self);
@@ -249,8 +254,8 @@ absl::StatusOr<FacingValidation> ValidateFacing(PoseTransferNet& net, const std:
                           FitCanonicalFrame(mesh.mesh.V, UpAxis::kPlusY));
       torch::NoGradGuard no_grad;
       // The canonical frame only moves and scales: the labels' yaw is the same in it.
-      const at::Tensor estimate =
-          net->Analyze(JointsToTensor(ToCanonical(mesh.mesh.V, frame)).to(at::kFloat)).facing;
+      const NetworkInputs in = CanonicalInputs(net, mesh.mesh, frame);
+      const at::Tensor estimate = net->Analyze(in.points, {}, false, in.samples).facing;
       const at::Tensor label =
           FacingFromJoints(net->tree(), JointsToTensor(labels.keypoints).to(at::kFloat));
       const double cos_error =

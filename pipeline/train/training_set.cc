@@ -11,6 +11,7 @@
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/common/status_macros.h"
 #include "pipeline/geometry/canonical_frame.h"
+#include "pipeline/geometry/surface_samples.h"
 #include "pipeline/kinematics/tensor_convert.h"
 
 namespace posetransfer::pipeline {
@@ -19,6 +20,21 @@ namespace {
 namespace fs = std::filesystem;
 
 at::Tensor ToTensor(const Eigen::MatrixXf& m) { return MatrixToTensor(m).to(at::kFloat); }
+
+// `count` distinct indices into `num_vertices` (with replacement when there are fewer).
+std::vector<int> RandomVertexSubset(int64_t num_vertices, int count, std::mt19937_64& rng) {
+  std::vector<int> subset(static_cast<size_t>(count));
+  if (num_vertices >= count) {
+    std::vector<int> all(static_cast<size_t>(num_vertices));
+    std::iota(all.begin(), all.end(), 0);
+    std::shuffle(all.begin(), all.end(), rng);
+    std::copy(all.begin(), all.begin() + count, subset.begin());
+  } else {
+    std::uniform_int_distribution<int> pick(0, static_cast<int>(num_vertices) - 1);
+    for (int& s : subset) s = pick(rng);
+  }
+  return subset;
+}
 
 }  // namespace
 
@@ -52,6 +68,7 @@ absl::StatusOr<TrainingSet> TrainingSet::Load(const std::string& root,
       }
       identity.id = labels.identity;
       set.tree = labels.tree;
+      if (identity.poses.empty()) identity.faces = mesh.mesh.F;
       identity.poses.push_back(std::move(mesh.mesh.V));
       identity.keypoints.push_back(std::move(labels.keypoints));
     }
@@ -82,17 +99,13 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
       const size_t p0 = static_cast<size_t>(u(rng) * n_pose) % n_pose;
       size_t p1 = static_cast<size_t>(u(rng) * (n_pose - 1)) % (n_pose - 1);
       if (p1 >= p0) ++p1;
-      // One vertex subset per identity (sampled with replacement when the mesh is small).
-      const int64_t nv = id.poses[0].rows();
-      std::vector<int> subset(static_cast<size_t>(points));
-      if (nv >= points) {
-        std::vector<int> all(static_cast<size_t>(nv));
-        std::iota(all.begin(), all.end(), 0);
-        std::shuffle(all.begin(), all.end(), rng);
-        std::copy(all.begin(), all.begin() + points, subset.begin());
-      } else {
-        for (int& s : subset) s = static_cast<int>(u(rng) * nv) % nv;
+      // One set of surface points or one vertex subset per identity.
+      std::vector<SurfacePoint> surface;
+      if (u(rng) < augment.surface_fraction) {
+        surface = SampleSurface(Mesh{id.poses[p0], id.faces}, points, rng());
       }
+      const std::vector<int> subset =
+          surface.empty() ? RandomVertexSubset(id.poses[0].rows(), points, rng) : std::vector<int>();
       const Eigen::Vector3f aniso(1 + augment.max_anisotropy * (2 * u(rng) - 1),
                                   1 + augment.max_anisotropy * (2 * u(rng) - 1),
                                   1 + augment.max_anisotropy * (2 * u(rng) - 1));
@@ -104,7 +117,12 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
             Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY()).toRotationMatrix() *
             aniso.asDiagonal();
         Vertices V(points, 3);
-        for (int i = 0; i < points; ++i) V.row(i) = (R * id.poses[p].row(subset[i]).transpose()).transpose();
+        if (surface.empty()) {
+          for (int i = 0; i < points; ++i) V.row(i) = id.poses[p].row(subset[i]);
+        } else {
+          V = SurfacePositions(id.poses[p], id.faces, surface);
+        }
+        V = V * R.transpose();
         const Vertices K = id.keypoints[p].cast<float>() * R.transpose();
         // Loaded meshes passed Validate(), so their frame always fits.
         const CanonicalFrame frame = *FitCanonicalFrame(V, UpAxis::kPlusY);

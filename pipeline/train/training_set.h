@@ -19,6 +19,7 @@ namespace posetransfer::pipeline {
 struct TrainingIdentity {
   std::string id;
   std::vector<Vertices> poses;     // each #V by 3, metres, one shared vertex order
+  Faces faces;                     // #F by 3, shared by the poses
   std::vector<Keypoints> keypoints;  // K by 3 per pose
 };
 
@@ -36,11 +37,15 @@ struct AugmentOptions {
   double max_anisotropy = 0.1;  // per-axis scale in [1 - a, 1 + a], per identity
   double noise = 0.002;         // Gaussian input noise, fraction of the mesh extent
   bool random_yaw = true;       // rotate each mesh about +Y
+  /// Share of identities whose points are spread evenly over the surface (SampleSurface,
+  /// as a client's mesh is read) instead of a random subset of its vertices.
+  double surface_fraction = 0.5;
 };
 
 /// One batch of quadruples. Role r: 0 = A (identity 1, pose a: the source), 1 = B
 /// (identity 1, pose b), 2 = C (identity 2, pose c: the target), 3 = D (identity 2,
-/// pose d). Identity 1's two meshes share one random vertex subset, and so do identity 2's.
+/// pose d). Identity 1's two meshes share one random vertex subset or one set of surface
+/// points, and so do identity 2's.
 struct TrainingBatch {
   at::Tensor points[4];     // (B, P, 3) canonical network input (with noise)
   at::Tensor keypoints[4];  // (B, K, 3) canonical keypoint labels

@@ -122,6 +122,29 @@ TEST(PoseTransferNet, MeshFeaturesActOncePerMeshLikeTheirConcatenation) {
             1e-5);
 }
 
+// The facing estimate of a large point set averages its interleaved subsets: with four
+// subsets' worth of points it is the mean of the four subsets' own estimates.
+TEST(PoseTransferNet, FacingEstimateAveragesInterleavedSubsets) {
+  PoseTransferNetOptions options{16, 32, 32};
+  options.facing_points = 32;
+  PoseTransferNet net(Humanoid24Tree(), options);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const at::Tensor points = at::rand({2, 4 * 32 + 3, 3}) - 0.5;
+  at::Tensor mean = at::zeros({2, kFacingBins});
+  for (int64_t o = 0; o < 4; ++o) {
+    mean += net->FacingLogitsOverTurns(points.slice(1, o, points.size(1), 4).narrow(1, 0, 32)) / 4;
+  }
+  EXPECT_LT((net->FacingLogitsOverTurns(points) - mean).abs().max().item<double>(), 1e-4);
+  // Too few points for two subsets: one, spread over all of them.
+  const at::Tensor few = points.narrow(1, 0, 40);
+  EXPECT_LT((net->FacingLogitsOverTurns(few) - net->FacingLogitsOverTurns(EvenlySpaced(few, 32)))
+                .abs()
+                .max()
+                .item<double>(),
+            1e-5);
+}
+
 TEST(Losses, CenteredErrorIgnoresTranslationOnly) {
   // The self and cycle terms compare shapes up to translation (the root may move).
   const at::Tensor a = at::randn({2, 50, 3});
@@ -211,23 +234,31 @@ TEST(ModelRepository, FacingSettingsTravelInTheManifest) {
   PoseTransferNetOptions options{16, 32, 32};
   options.facing_points = 64;
   options.facing_neighbours = 4;
+  options.surface_samples = 512;
   PoseTransferNet net(Humanoid24Tree(), options);
   PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v1, PublishModelVersion(root, "h", net, "{}", "{}"));
   PT_ASSERT_OK_AND_ASSIGN(LoadedModel loaded, LoadModelVersion(v1.directory));
   EXPECT_EQ(loaded.net->options().facing_points, 64);
   EXPECT_EQ(loaded.net->options().facing_neighbours, 4);
+  EXPECT_EQ(loaded.net->options().surface_samples, 512);
   const std::string manifest_path = v1.directory + "/manifest.json";
   PT_ASSERT_OK_AND_ASSIGN(const std::string text, ReadFileBytes(manifest_path, 1 << 20));
   nlohmann::json manifest = nlohmann::json::parse(text);
   manifest["network"].erase("facing_points");
   manifest["network"].erase("facing_neighbours");
+  manifest["network"].erase("surface_samples");
   ASSERT_TRUE(WriteFileAtomically(manifest_path, manifest.dump()).ok());
   PT_ASSERT_OK_AND_ASSIGN(LoadedModel old, LoadModelVersion(v1.directory));
   EXPECT_EQ(old.net->options().facing_points, 256);
   EXPECT_EQ(old.net->options().facing_neighbours, 8);
-  manifest["network"]["facing_points"] = 3;
-  ASSERT_TRUE(WriteFileAtomically(manifest_path, manifest.dump()).ok());
-  EXPECT_THAT(LoadModelVersion(v1.directory), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_EQ(old.net->options().surface_samples, 0);  // older models read the vertices
+  for (const auto& [key, bad] : {std::pair{"facing_points", 3}, {"surface_samples", 8}}) {
+    nlohmann::json damaged = manifest;
+    damaged["network"][key] = bad;
+    ASSERT_TRUE(WriteFileAtomically(manifest_path, damaged.dump()).ok());
+    EXPECT_THAT(LoadModelVersion(v1.directory), StatusIs(absl::StatusCode::kInvalidArgument))
+        << key;
+  }
   std::filesystem::remove_all(root);
 }
 
@@ -252,6 +283,35 @@ TEST(PoseTransferRunner, TransfersAnyVertexCountAndRefusesBadMeshes) {
   std::filesystem::remove_all(root);
 }
 
+// A target needs no skinning: its cheaper analysis gives the same keypoints and the same
+// transfer, and cannot stand in for a source.
+TEST(PoseTransferRunner, TargetAnalysisSkipsTheWeightsButNotTheResult) {
+  const std::string root = TempDir("runner_roles");
+  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v, PublishModelVersion(root, "h", net, "{}", "{}"));
+  PT_ASSERT_OK_AND_ASSIGN(auto runner, PoseTransferRunner::Load(v.directory, {.threads = 1}));
+  const synth::Character a = synth::BuildCharacter(Humanoid24Tree(), "a", 1);
+  const synth::Character b = synth::BuildCharacter(Humanoid24Tree(), "b", 2);
+  PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult s, runner->Analyze(a.train.mesh, {}));
+  PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult full, runner->Analyze(b.test.mesh, {}));
+  PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult t,
+                          runner->Analyze(b.test.mesh, {}, AnalysisRole::kTarget));
+  EXPECT_EQ(full.weights.rows(), b.test.mesh.num_vertices());
+  EXPECT_EQ(t.weights.size(), 0);
+  EXPECT_TRUE(t.keypoints.isApprox(full.keypoints));
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult via_full,
+                          runner->Transfer(*s.analysis, *full.analysis, {}));
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult via_target,
+                          runner->Transfer(*s.analysis, *t.analysis, {}));
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult two_meshes,
+                          runner->Transfer(a.train.mesh, b.test.mesh, {}));
+  EXPECT_TRUE(via_target.V.isApprox(via_full.V));
+  EXPECT_TRUE(two_meshes.V.isApprox(via_full.V));
+  EXPECT_THAT(runner->Transfer(*t.analysis, *s.analysis, {}),
+              StatusIs(absl::StatusCode::kFailedPrecondition));
+  std::filesystem::remove_all(root);
+}
+
 // A few identities and pairs of each kind: enough to train and validate for some steps.
 absl::Status GenerateSmallDataset(const std::string& dir) {
   synth::DatasetOptions data;
@@ -273,11 +333,12 @@ TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
   config.species = "quadruped";
   EXPECT_EQ(TrainCommand(config),
             "posetransfer-train --preset default --data d --species quadruped --name q --seed 1");
-  config.facing_steps = 12000;
+  config.facing_steps = 3000;
   config.loss.cycle = 0;
+  config.augment.surface_fraction = 0;
   EXPECT_EQ(TrainCommand(config),
             "posetransfer-train --preset default --data d --species quadruped --name q --seed 1 "
-            "--facing_steps 12000 --cycle_weight 0");
+            "--facing_steps 3000 --surface_fraction 0 --cycle_weight 0");
 }
 
 TEST(Trainer, EachPhaseDecaysItsOwnLearningRate) {
