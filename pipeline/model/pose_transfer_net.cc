@@ -167,17 +167,20 @@ at::Tensor PoseTransferNetImpl::FacingLogitsOverTurns(const at::Tensor& points) 
   // Interleaved subsets: points o, o + stride, ... (each spread like the whole).
   const int64_t stride = std::max<int64_t>(1, n / m);
   const int64_t subsets = std::min(stride, kFacingSubsets);
-  std::vector<at::Tensor> turned;
+  std::vector<at::Tensor> turns, parts;
   for (int64_t t = 0; t < kFacingTurns; ++t) {
     const double angle = t * (2 * M_PI / kFacingTurns);
     const at::Tensor cs = at::tensor({std::cos(angle), std::sin(angle)}, points.options()).view({1, 2});
-    for (int64_t o = 0; o < subsets; ++o) {
-      const at::Tensor subset = subsets == 1 ? points : points.slice(1, o, n, stride).narrow(1, 0, m);
-      // Rows p R^T turn the points, and their facing, by `angle`.
-      turned.push_back(at::matmul(subset, YawRotation(cs).transpose(-1, -2)));
-    }
+    // Rows p R^T turn the points, and their facing, by `angle`.
+    turns.push_back(YawRotation(cs).transpose(-1, -2));
   }
-  const at::Tensor log_p = at::log_softmax(FacingLogits(at::cat(turned, 0)), -1)
+  for (int64_t o = 0; o < subsets; ++o) {
+    parts.push_back(subsets == 1 ? points : points.slice(1, o, n, stride).narrow(1, 0, m));
+  }
+  // (T, S, B, m, 3): every subset in every turn, one batch for the network.
+  const at::Tensor turned =
+      at::matmul(at::stack(parts).unsqueeze(0), at::cat(turns, 0).view({kFacingTurns, 1, 1, 3, 3}));
+  const at::Tensor log_p = at::log_softmax(FacingLogits(turned.flatten(0, 2)), -1)
                                .view({kFacingTurns, subsets, b, kFacingBins})
                                .mean(1);
   // Turn t moves bin i to bin i + shift: its score for bin i sits at i + shift.

@@ -54,8 +54,10 @@ struct MeshAnalysis {
 /// Facing is classified into yaw bins (a front/back ambiguity then shows as two peaks
 /// instead of averaging to nothing, as a regressed (cos, sin) would).
 inline constexpr int kFacingBins = 16;
-inline constexpr int64_t kFacingTurns = 8;  // divides kFacingBins
-/// Most disjoint point subsets the facing estimate outside training averages over.
+/// The facing estimate outside training averages kFacingTurns turns (front and back) of
+/// up to kFacingSubsets disjoint point subsets: 8 passes of the facing network (its cost
+/// grows faster than the batch beyond that on this CPU).
+inline constexpr int64_t kFacingTurns = 2;  // divides kFacingBins
 inline constexpr int64_t kFacingSubsets = 4;
 /// Points the keypoint detector's edge encoder sees (evenly spaced in input order).
 inline constexpr int64_t kKeypointPoints = 1024;
