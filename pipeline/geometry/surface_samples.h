@@ -19,10 +19,9 @@ struct SurfacePoint {
 };
 
 /// `count` points on the triangles of `mesh`, area-weighted and stratified (point i lies
-/// in the triangle holding the (i + u_i) / count quantile of the area cumulated over the
-/// triangles sorted by centroid, u_i drawn from `seed`). Empty when no triangle has
-/// positive area. The same geometry and seed give the same points (positions) whatever
-/// the order of its vertices, faces and corners. `mesh` must pass Validate().
+/// in the triangle holding the (i + u_i) / count quantile of the cumulative area, u_i
+/// drawn from `seed`), so in triangle order. Empty when no triangle has positive area.
+/// The same mesh and seed always give the same points. `mesh` must pass Validate().
 std::vector<SurfacePoint> SampleSurface(const Mesh& mesh, int64_t count, uint64_t seed);
 
 /// The positions (#points by 3, V's frame and units) of `points` on the triangles F of

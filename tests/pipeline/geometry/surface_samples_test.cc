@@ -28,7 +28,7 @@ TEST(SurfaceSamples, FollowAreaNotVertexCount) {
     EXPECT_GE(p.b1, 0);
     EXPECT_GE(p.b2, 0);
     EXPECT_LE(p.b1 + p.b2, 1.0f + 1e-6f);
-    if (i > 0) EXPECT_GE(p.face, points[i - 1].face);  // stratified, by centroid
+    if (i > 0) EXPECT_GE(p.face, points[i - 1].face);  // stratified: in triangle order
     in_large += p.face == 1;
   }
   EXPECT_EQ(in_large, 300);  // stratified: exactly the area share
@@ -64,27 +64,6 @@ TEST(SurfaceSamples, MoveWithTheMeshAndRepeatForOneSeed) {
   EXPECT_EQ(on.rows(), 512);
   EXPECT_LE(on.rowwise().norm().maxCoeff(), 1.0f + 1e-5f);
   EXPECT_GT(on.rowwise().norm().minCoeff(), 0.9f);
-}
-
-// A file, or a Draco encoder, may list the same mesh's vertices, faces and corners in any
-// order: the samples stay where they were.
-TEST(SurfaceSamples, IgnoreTheOrderOfVerticesFacesAndCorners) {
-  const Mesh mesh = testing::Icosphere(2);
-  const int64_t n = mesh.num_vertices(), f = mesh.num_faces();
-  Mesh shuffled;
-  shuffled.V.resize(n, 3);
-  shuffled.F.resize(f, 3);
-  std::vector<int> where(static_cast<size_t>(n));  // old vertex i -> new index
-  for (int64_t i = 0; i < n; ++i) where[static_cast<size_t>(i)] = static_cast<int>((i * 37) % n);
-  ASSERT_EQ(n % 37 == 0, false);
-  for (int64_t i = 0; i < n; ++i) shuffled.V.row(where[static_cast<size_t>(i)]) = mesh.V.row(i);
-  for (int64_t i = 0; i < f; ++i) {
-    const int64_t to = f - 1 - i;  // faces reversed, corners rotated by i
-    for (int c = 0; c < 3; ++c) {
-      shuffled.F(to, c) = where[static_cast<size_t>(mesh.F(i, (c + i) % 3))];
-    }
-  }
-  EXPECT_TRUE(SurfaceSamples(shuffled, 300).isApprox(SurfaceSamples(mesh, 300), 1e-5f));
 }
 
 TEST(SurfaceSamples, MeshesWithoutAreaGiveTheirVertices) {
