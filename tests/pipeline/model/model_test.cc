@@ -262,13 +262,24 @@ TEST(ModelRepository, FacingSettingsTravelInTheManifest) {
   std::filesystem::remove_all(root);
 }
 
-TEST(PoseTransferRunner, TransfersAnyVertexCountAndRefusesBadMeshes) {
+// An untrained small model, published and loaded, and two characters to transfer between.
+class PoseTransferRunnerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+    PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v,
+                            PublishModelVersion(root, "h", net, "{}", "{}"));
+    PT_ASSERT_OK_AND_ASSIGN(runner, PoseTransferRunner::Load(v.directory, {.threads = 1}));
+  }
+  void TearDown() override { std::filesystem::remove_all(root); }
+
   const std::string root = TempDir("runner");
-  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
-  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v, PublishModelVersion(root, "h", net, "{}", "{}"));
-  PT_ASSERT_OK_AND_ASSIGN(auto runner, PoseTransferRunner::Load(v.directory, {.threads = 1}));
+  std::unique_ptr<PoseTransferRunner> runner;
   const synth::Character a = synth::BuildCharacter(Humanoid24Tree(), "a", 1);
   const synth::Character b = synth::BuildCharacter(Humanoid24Tree(), "b", 2);
+};
+
+TEST_F(PoseTransferRunnerTest, TransfersAnyVertexCountAndRefusesBadMeshes) {
   PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r,
                           runner->Transfer(a.train.mesh, b.test.mesh, {}));
   EXPECT_EQ(r.V.rows(), a.train.mesh.num_vertices());
@@ -280,18 +291,11 @@ TEST(PoseTransferRunner, TransfersAnyVertexCountAndRefusesBadMeshes) {
   nan.V(0, 0) = std::nanf("");
   EXPECT_THAT(runner->Transfer(nan, b.test.mesh, {}),
               StatusIs(absl::StatusCode::kInvalidArgument));
-  std::filesystem::remove_all(root);
 }
 
 // A target needs no skinning: its cheaper analysis gives the same keypoints and the same
 // transfer, and cannot stand in for a source.
-TEST(PoseTransferRunner, TargetAnalysisSkipsTheWeightsButNotTheResult) {
-  const std::string root = TempDir("runner_roles");
-  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
-  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v, PublishModelVersion(root, "h", net, "{}", "{}"));
-  PT_ASSERT_OK_AND_ASSIGN(auto runner, PoseTransferRunner::Load(v.directory, {.threads = 1}));
-  const synth::Character a = synth::BuildCharacter(Humanoid24Tree(), "a", 1);
-  const synth::Character b = synth::BuildCharacter(Humanoid24Tree(), "b", 2);
+TEST_F(PoseTransferRunnerTest, TargetAnalysisSkipsTheWeightsButNotTheResult) {
   PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult s, runner->Analyze(a.train.mesh, {}));
   PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult full, runner->Analyze(b.test.mesh, {}));
   PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult t,
@@ -309,7 +313,6 @@ TEST(PoseTransferRunner, TargetAnalysisSkipsTheWeightsButNotTheResult) {
   EXPECT_TRUE(two_meshes.V.isApprox(via_full.V));
   EXPECT_THAT(runner->Transfer(*t.analysis, *s.analysis, {}),
               StatusIs(absl::StatusCode::kFailedPrecondition));
-  std::filesystem::remove_all(root);
 }
 
 // A few identities and pairs of each kind: enough to train and validate for some steps.
