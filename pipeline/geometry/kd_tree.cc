@@ -60,4 +60,40 @@ KdTree::Neighbor KdTree::Nearest(const Eigen::Vector3f& q) const {
   return best;
 }
 
+namespace {
+bool Nearer(const KdTree::Neighbor& a, const KdTree::Neighbor& b) {
+  return a.squared_distance < b.squared_distance ||
+         (a.squared_distance == b.squared_distance && a.index < b.index);
+}
+}  // namespace
+
+void KdTree::SearchK(int32_t node, const Eigen::Vector3f& q, size_t k,
+                     std::vector<Neighbor>* heap) const {
+  if (node < 0) return;
+  const Node& n = nodes_[node];
+  const Neighbor candidate{n.point, (points_.row(n.point).transpose() - q).cast<double>().squaredNorm()};
+  if (heap->size() < k) {
+    heap->push_back(candidate);
+    std::push_heap(heap->begin(), heap->end(), Nearer);
+  } else if (Nearer(candidate, heap->front())) {
+    std::pop_heap(heap->begin(), heap->end(), Nearer);
+    heap->back() = candidate;
+    std::push_heap(heap->begin(), heap->end(), Nearer);
+  }
+  const double delta = static_cast<double>(q[n.axis]) - n.split;
+  SearchK(delta < 0 ? n.left : n.right, q, k, heap);
+  // The far side can hold a nearer point (or an equally near one of lower index) only
+  // when the splitting plane is no farther than the k-th nearest so far.
+  if (heap->size() < k || delta * delta <= heap->front().squared_distance) {
+    SearchK(delta < 0 ? n.right : n.left, q, k, heap);
+  }
+}
+
+void KdTree::KNearest(const Eigen::Vector3f& q, int k, std::vector<Neighbor>* nearest) const {
+  nearest->clear();
+  if (k <= 0) return;
+  SearchK(root_, q, static_cast<size_t>(k), nearest);
+  std::sort_heap(nearest->begin(), nearest->end(), Nearer);
+}
+
 }  // namespace posetransfer::pipeline

@@ -27,6 +27,11 @@ class KdTree {
   };
   Neighbor Nearest(const Eigen::Vector3f& q) const;
 
+  /// Replaces `nearest` with the min(k, #P) points nearest to `q`, nearest first; of
+  /// equally near ones, the lower index first (so the result is exact and repeatable).
+  /// Reusing `nearest` across queries saves its allocation.
+  void KNearest(const Eigen::Vector3f& q, int k, std::vector<Neighbor>* nearest) const;
+
  private:
   struct Node {
     float split = 0.0f;
@@ -37,6 +42,8 @@ class KdTree {
   };
   int32_t Build(int32_t begin, int32_t end);
   void Search(int32_t node, const Eigen::Vector3f& q, Neighbor* best) const;
+  // Keeps the k nearest seen in `heap`, a max-heap on (squared distance, index).
+  void SearchK(int32_t node, const Eigen::Vector3f& q, size_t k, std::vector<Neighbor>* heap) const;
 
   Vertices points_;
   std::vector<int32_t> order_;

@@ -64,9 +64,10 @@ auto CatchTorch(const char* what, F&& f) -> decltype(f()) {
 NetworkInputs CanonicalInputs(const PoseTransferNet& net, const Mesh& mesh,
                               const CanonicalFrame& frame) {
   NetworkInputs in;
-  in.points = PointsTensor(ToCanonical(mesh.V, frame));
+  const Vertices canonical = ToCanonical(mesh.V, frame);
+  in.points = PointsTensor(canonical);
   if (net->options().surface_samples > 0) {
-    in.samples = PointsTensor(ToCanonical(SurfaceSamples(mesh, net->options().surface_samples), frame));
+    in.samples = PointsTensor(SurfaceSamples(canonical, mesh.F, net->options().surface_samples));
   }
   return in;
 }

@@ -2,4 +2,4 @@ add_library(posetransfer_model model_repository.cc pose_transfer_net.cc transfer
 target_include_directories(posetransfer_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posetransfer_model
   PUBLIC posetransfer_kinematics posetransfer_skeleton torch absl::status absl::statusor
-  PRIVATE posetransfer_common nlohmann_json::nlohmann_json absl::strings)
+  PRIVATE posetransfer_common posetransfer_geometry nlohmann_json::nlohmann_json absl::strings)

@@ -2,6 +2,12 @@
 
 #include <vector>
 
+#include <ATen/Parallel.h>
+#include <Eigen/Core>
+
+#include "pipeline/geometry/kd_tree.h"
+#include "pipeline/geometry/mesh.h"
+
 namespace posetransfer::pipeline {
 namespace {
 
@@ -59,8 +65,27 @@ at::Tensor YawRotation(const at::Tensor& cos_sin) {
 }
 
 at::Tensor NearestNeighbours(const at::Tensor& points, int64_t k) {
-  at::NoGradGuard no_grad;
-  return std::get<1>(at::cdist(points, points).topk(k + 1, -1, /*largest=*/false)).narrow(-1, 1, k);
+  const at::Tensor p = points.detach().to(at::kCPU, at::kFloat).contiguous();
+  const int64_t b = p.size(0), n = p.size(1);
+  TORCH_CHECK(k < n, "NearestNeighbours: k = ", k, " needs more than ", n, " points");
+  at::Tensor out = at::empty({b, n, k}, at::kLong);
+  for (int64_t i = 0; i < b; ++i) {
+    const Eigen::Map<const Vertices> P(p[i].data_ptr<float>(), n, 3);
+    const KdTree tree(P);
+    int64_t* rows = out[i].data_ptr<int64_t>();
+    at::parallel_for(0, n, 64, [&](int64_t begin, int64_t end) {
+      std::vector<KdTree::Neighbor> found;
+      for (int64_t j = begin; j < end; ++j) {
+        // Itself and its k nearest others (itself need not come first among duplicates).
+        tree.KNearest(P.row(j).transpose(), static_cast<int>(k + 1), &found);
+        int64_t taken = 0;
+        for (const KdTree::Neighbor& f : found) {
+          if (f.index != j && taken < k) rows[j * k + taken++] = f.index;
+        }
+      }
+    });
+  }
+  return out.to(points.device());
 }
 
 at::Tensor NeighbourOffsets(const at::Tensor& points, const at::Tensor& neighbours) {
@@ -196,8 +221,10 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   MeshAnalysis m;
   m.points = points;
   const at::Tensor& read = samples.defined() ? samples : points;
-  m.facing_logits = is_training() ? FacingLogits(read) : FacingLogitsOverTurns(read);
-  {
+  if (facing.defined() && !is_training()) {
+    m.facing = facing;  // nothing to estimate
+  } else {
+    m.facing_logits = is_training() ? FacingLogits(read) : FacingLogitsOverTurns(read);
     // The best bin, refined by the circular mean of it and its two neighbours.
     const at::Tensor centres =
         (at::arange(kFacingBins, points.options()) + 0.5) * (2 * M_PI / kFacingBins) - M_PI;

@@ -71,9 +71,11 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// Keypoint detector F^K and twist network F^phi on one point set (B, N, 3). A facing
   /// network first estimates the yaw about +Y the character faces (0 = +Z); the detector
   /// then runs on the points turned to face +Z, and its keypoints are turned back.
-  /// `facing` (B, 2), when defined, replaces the estimate for that turn (training feeds
-  /// the labelled facing there); the estimate is still returned in MeshAnalysis::facing.
-  /// Outside training (eval()) the facing comes from FacingLogitsOverTurns.
+  /// `facing` (B, 2), when defined, replaces the estimate for that turn. In training (which
+  /// feeds the labelled facing there) the estimate is still made and returned in
+  /// MeshAnalysis::facing and ::facing_logits; outside training (eval()) it is skipped:
+  /// ::facing is then `facing` and ::facing_logits undefined. Otherwise, outside training,
+  /// the facing comes from FacingLogitsOverTurns.
   /// Without `encode_points` the per-point encoding (MeshAnalysis::local and ::global) is
   /// left undefined where the detector does not read it: such an analysis can be the
   /// target of a transfer but not its source (Skin and Refine read the encoding).

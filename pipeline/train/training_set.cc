@@ -102,7 +102,7 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
       // One set of surface points or one vertex subset per identity.
       std::vector<SurfacePoint> surface;
       if (u(rng) < augment.surface_fraction) {
-        surface = SampleSurface(Mesh{id.poses[p0], id.faces}, points, rng());
+        surface = SampleSurface(id.poses[p0], id.faces, points, rng());
       }
       const std::vector<int> subset =
           surface.empty() ? RandomVertexSubset(id.poses[0].rows(), points, rng) : std::vector<int>();

@@ -59,18 +59,13 @@ expect_code 2 meshtool render "$work/none.png"
 expect_code 3 meshtool render "$work/none.png" "$work/missing.obj"
 
 # Every format in: the source converted gives the reference's result, vertex for vertex.
-# DRC through edgebreaker reorders faces and corners inside the bitstream: the result
-# still comes back in the file's vertex order, but the surface points the networks read
-# are stratified in face order, so it may differ by the model's sampling noise (measured
-# 3% of the diagonal for this pair); a lost vertex order would be off by far more.
+# DRC through edgebreaker renumbers vertices and reorders faces and corners inside the
+# bitstream: the result still comes back in the file's vertex order, and the surface
+# points the networks read depend on the shape only, so it is the same result.
 for ext in ply drc glb gltf; do
   meshtool convert "$src" "$work/src.$ext" --method edgebreaker > /dev/null
   expect_code 0 cli transfer "$work/src.$ext" "$tgt" -o "$work/from_$ext.obj"
-  if [[ $ext == drc ]]; then
-    expect_code 0 meshtool compare "$work/ref.obj" "$work/from_$ext.obj" --tolerance 0.1
-  else
-    same_vertices "$work/ref.obj" "$work/from_$ext.obj"
-  fi
+  same_vertices "$work/ref.obj" "$work/from_$ext.obj"
 done
 
 # A new GLB result carries the predicted rig; the independent reader loads its skin.

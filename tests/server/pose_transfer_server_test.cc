@@ -21,6 +21,7 @@
 #include "google/rpc/status.pb.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "pipeline/codec/draco_codec.h"
+#include "pipeline/codec/mesh_file.h"
 #include "posetransfer/v1/posetransfer.grpc.pb.h"
 #include "tests/testing/temp_paths.h"
 #include "tests/testing/test_meshes.h"
@@ -200,10 +201,15 @@ TEST_F(ServerTest, RotationsPoseTheSourceSkeletonIntoTheResult) {
 }
 
 // A known forward axis replaces the facing estimate: the same character turned 90 degrees
-// about +Y and said to face +X gets the turned keypoints of the +Z-facing original.
+// about +Y and said to face +X gets the turned keypoints of the +Z-facing original. (A
+// real character: the networks' surface points turn with a shape, but a turned body of
+// revolution, such as Body(), is the same shape, whose points no order ties to the turn.)
 TEST_F(ServerTest, ForwardAxisMakesAnalysisFollowTheTurn) {
   Start();
-  const pipeline::Mesh mesh = Body(2);
+  absl::StatusOr<pipeline::AttributedMesh> read =
+      pipeline::ReadMeshFile(testing::RealDevPath("19_src.obj"));
+  ASSERT_TRUE(read.ok()) << read.status();
+  const pipeline::Mesh mesh = read->mesh;
   pipeline::Mesh turned = mesh;
   const Eigen::Matrix3f R = Eigen::AngleAxisf(M_PI / 2, Eigen::Vector3f::UnitY()).toRotationMatrix();
   turned.V = mesh.V * R.transpose();  // +Z -> +X

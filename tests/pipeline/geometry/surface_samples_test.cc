@@ -1,7 +1,14 @@
 #include "pipeline/geometry/surface_samples.h"
 
+#include <algorithm>
+#include <numeric>
+#include <random>
+
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "pipeline/codec/mesh_file.h"
+#include "tests/testing/status_matchers.h"
 #include "tests/testing/test_meshes.h"
 
 namespace posetransfer::pipeline {
@@ -20,7 +27,7 @@ Mesh TwoTriangles() {
 
 TEST(SurfaceSamples, FollowAreaNotVertexCount) {
   const Mesh mesh = TwoTriangles();
-  const std::vector<SurfacePoint> points = SampleSurface(mesh, 400, 7);
+  const std::vector<SurfacePoint> points = SampleSurface(mesh.V, mesh.F, 400, 7);
   ASSERT_EQ(points.size(), 400u);
   int in_large = 0;
   for (size_t i = 0; i < points.size(); ++i) {
@@ -28,7 +35,6 @@ TEST(SurfaceSamples, FollowAreaNotVertexCount) {
     EXPECT_GE(p.b1, 0);
     EXPECT_GE(p.b2, 0);
     EXPECT_LE(p.b1 + p.b2, 1.0f + 1e-6f);
-    if (i > 0) EXPECT_GE(p.face, points[i - 1].face);  // stratified: in triangle order
     in_large += p.face == 1;
   }
   EXPECT_EQ(in_large, 300);  // stratified: exactly the area share
@@ -45,9 +51,9 @@ TEST(SurfaceSamples, FollowAreaNotVertexCount) {
 
 TEST(SurfaceSamples, MoveWithTheMeshAndRepeatForOneSeed) {
   const Mesh sphere = testing::Icosphere(2);
-  const std::vector<SurfacePoint> a = SampleSurface(sphere, 256, 3);
-  const std::vector<SurfacePoint> b = SampleSurface(sphere, 256, 3);
-  const std::vector<SurfacePoint> c = SampleSurface(sphere, 256, 4);
+  const std::vector<SurfacePoint> a = SampleSurface(sphere.V, sphere.F, 256, 3);
+  const std::vector<SurfacePoint> b = SampleSurface(sphere.V, sphere.F, 256, 3);
+  const std::vector<SurfacePoint> c = SampleSurface(sphere.V, sphere.F, 256, 4);
   ASSERT_EQ(a.size(), 256u);
   EXPECT_TRUE(SurfacePositions(sphere.V, sphere.F, a).isApprox(SurfacePositions(sphere.V, sphere.F, b)));
   EXPECT_FALSE(SurfacePositions(sphere.V, sphere.F, a).isApprox(SurfacePositions(sphere.V, sphere.F, c)));
@@ -60,7 +66,7 @@ TEST(SurfaceSamples, MoveWithTheMeshAndRepeatForOneSeed) {
   expected.col(1).array() += 5.0f;
   EXPECT_TRUE(SurfacePositions(moved, sphere.F, a).isApprox(expected, 1e-5f));
   // Points of a unit sphere's triangles lie just inside it.
-  const Vertices on = SurfaceSamples(sphere, 512);
+  const Vertices on = SurfaceSamples(sphere.V, sphere.F, 512);
   EXPECT_EQ(on.rows(), 512);
   EXPECT_LE(on.rowwise().norm().maxCoeff(), 1.0f + 1e-5f);
   EXPECT_GT(on.rowwise().norm().minCoeff(), 0.9f);
@@ -69,11 +75,63 @@ TEST(SurfaceSamples, MoveWithTheMeshAndRepeatForOneSeed) {
 TEST(SurfaceSamples, MeshesWithoutAreaGiveTheirVertices) {
   Mesh cloud = TwoTriangles();
   cloud.F.resize(0, 3);
-  EXPECT_TRUE(SampleSurface(cloud, 10, 1).empty());
-  EXPECT_TRUE(SurfaceSamples(cloud, 10).isApprox(cloud.V));
+  EXPECT_TRUE(SampleSurface(cloud.V, cloud.F, 10, 1).empty());
+  EXPECT_TRUE(SurfaceSamples(cloud.V, cloud.F, 10).isApprox(cloud.V));
   Mesh flat = TwoTriangles();
   flat.F << 0, 0, 1, 3, 3, 4;  // collapsed triangles
-  EXPECT_TRUE(SurfaceSamples(flat, 10).isApprox(flat.V));
+  EXPECT_TRUE(SurfaceSamples(flat.V, flat.F, 10).isApprox(flat.V));
+}
+
+// A real character: 3,000-odd vertices, left-right symmetric, +Y up.
+Mesh RealCharacter() {
+  absl::StatusOr<AttributedMesh> read = ReadMeshFile(testing::RealDevPath("19_src.obj"));
+  EXPECT_TRUE(read.ok()) << read.status();
+  return read.ok() ? read->mesh : Mesh();
+}
+
+// Largest distance between the i-th rows of a and b.
+float LargestRowDistance(const Vertices& a, const Vertices& b) {
+  return (a - b).rowwise().norm().maxCoeff();
+}
+
+// What Edgebreaker coding does to a mesh: vertices renumbered, faces reordered and each
+// face's corners rotated (winding kept).
+TEST(SurfaceSamples, VertexFaceAndCornerOrderDoNotMatter) {
+  const Mesh mesh = RealCharacter();
+  ASSERT_GT(mesh.num_faces(), 1000);
+  Mesh reordered = testing::Shuffled(mesh, 11);
+  std::mt19937 rng(5);
+  std::vector<int> faces(static_cast<size_t>(mesh.num_faces()));
+  std::iota(faces.begin(), faces.end(), 0);
+  std::shuffle(faces.begin(), faces.end(), rng);
+  Faces F(mesh.num_faces(), 3);
+  for (Eigen::Index i = 0; i < F.rows(); ++i) {
+    const int turn = static_cast<int>(rng() % 3);
+    for (int c = 0; c < 3; ++c) F(i, c) = reordered.F(faces[static_cast<size_t>(i)], (c + turn) % 3);
+  }
+  reordered.F = F;
+  const Vertices a = SurfaceSamples(mesh.V, mesh.F, 1024);
+  const Vertices b = SurfaceSamples(reordered.V, reordered.F, 1024);
+  ASSERT_EQ(a.rows(), 1024);
+  ASSERT_EQ(b.rows(), 1024);
+  EXPECT_LT(LargestRowDistance(a, b), 1e-5f);
+}
+
+// The points turn with the character about +Y (up to rounding at a few bin edges), and
+// the character's left and right halves are sampled alike (no order decides for a tie).
+TEST(SurfaceSamples, TurnWithTheMeshAboutUp) {
+  const Mesh mesh = RealCharacter();
+  const Vertices a = SurfaceSamples(mesh.V, mesh.F, 1024);
+  for (const float degrees : {90.0f, 33.0f}) {
+    const Eigen::Matrix3f R =
+        Eigen::AngleAxisf(degrees * static_cast<float>(M_PI) / 180, Eigen::Vector3f::UnitY())
+            .toRotationMatrix();
+    const Vertices turned = mesh.V * R.transpose();
+    const Vertices b = SurfaceSamples(turned, mesh.F, 1024);
+    const Eigen::ArrayXf moved = (a * R.transpose() - b).rowwise().norm().array();
+    const float diagonal = (mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff()).norm();
+    EXPECT_GE((moved < 1e-5f * diagonal).count(), 1000) << degrees << " degrees";
+  }
 }
 
 }  // namespace

@@ -122,6 +122,18 @@ TEST(PoseTransferNet, MeshFeaturesActOncePerMeshLikeTheirConcatenation) {
             1e-5);
 }
 
+// The k nearest other points, nearest first, as a brute-force sort of all distances gives
+// them (random points: no ties), in every batch row.
+TEST(PoseTransferNet, NearestNeighboursMatchBruteForce) {
+  torch::manual_seed(4);
+  const at::Tensor points = at::rand({3, 300, 3});
+  const at::Tensor found = NearestNeighbours(points, 8);
+  ASSERT_EQ(found.sizes(), (std::vector<int64_t>{3, 300, 8}));
+  const at::Tensor expected =
+      std::get<1>(at::cdist(points.to(at::kDouble), points.to(at::kDouble)).sort(-1)).narrow(-1, 1, 8);
+  EXPECT_TRUE(found.equal(expected));
+}
+
 // The facing estimate of a large point set averages its interleaved subsets: with four
 // subsets' worth of points it is the mean of the four subsets' own estimates.
 TEST(PoseTransferNet, FacingEstimateAveragesInterleavedSubsets) {
@@ -143,6 +155,27 @@ TEST(PoseTransferNet, FacingEstimateAveragesInterleavedSubsets) {
                 .max()
                 .item<double>(),
             1e-5);
+}
+
+// A given facing is used as is outside training: nothing is estimated, and the keypoints
+// are those of the estimate's path fed the same facing. Training still estimates.
+TEST(PoseTransferNet, GivenFacingSkipsTheEstimateOutsideTraining) {
+  PoseTransferNetOptions options{16, 32, 32};
+  options.facing_points = 32;
+  PoseTransferNet net(Humanoid24Tree(), options);
+  torch::NoGradGuard no_grad;
+  const at::Tensor points = at::rand({2, 200, 3}) - 0.5;
+  const at::Tensor facing = at::tensor({0.6f, 0.8f, -1.0f, 0.0f}).view({2, 2});
+  net->eval();
+  const MeshAnalysis given = net->Analyze(points, facing);
+  EXPECT_FALSE(given.facing_logits.defined());
+  EXPECT_TRUE(given.facing.equal(facing));
+  net->train();
+  const MeshAnalysis trained = net->Analyze(points, facing);
+  ASSERT_TRUE(trained.facing_logits.defined());
+  EXPECT_EQ(trained.facing_logits.size(1), kFacingBins);
+  // The detector reads the same turned points either way.
+  EXPECT_LT((trained.keypoints - given.keypoints).abs().max().item<double>(), 1e-5);
 }
 
 TEST(Losses, CenteredErrorIgnoresTranslationOnly) {
@@ -413,17 +446,18 @@ TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
   std::filesystem::remove_all(root);
 }
 
-// The quick preset, as shipped, on a small data set: the published model transfers the
-// held-out humanoid pairs better than leaving the source as it is.
+// The quick preset, as shipped, on a small data set (16 training humanoids: with fewer,
+// its margin over the source is within the noise of which pairs are drawn): the
+// published model transfers 24 held-out humanoid pairs better than leaving the source.
 TEST(Trainer, QuickPresetBeatsTheSourceBaseline) {
   const std::string root = TempDir("beats");
   synth::DatasetOptions data;
-  data.train_humanoids = 6;
+  data.train_humanoids = 16;
   data.train_quadrupeds = 1;
   data.test_humanoids = 3;
   data.test_quadrupeds = 2;
   data.train_poses = 8;
-  data.humanoid_pairs = 8;
+  data.humanoid_pairs = 24;
   data.quadruped_pairs = data.cross_resolution_pairs = 1;
   ASSERT_TRUE(synth::GenerateDataset(data, root + "/data", nullptr).ok());
   PT_ASSERT_OK_AND_ASSIGN(TrainConfig config, PresetConfig("quick"));
@@ -434,11 +468,11 @@ TEST(Trainer, QuickPresetBeatsTheSourceBaseline) {
   PT_ASSERT_OK_AND_ASSIGN(const PublishedModel published, Train(config, nullptr));
   PT_ASSERT_OK_AND_ASSIGN(LoadedModel model, LoadModelVersion(published.directory));
   PT_ASSERT_OK_AND_ASSIGN(const double model_pmd,
-                          ValidationPmd(model.net, root + "/data", "humanoid", 8));
+                          ValidationPmd(model.net, root + "/data", "humanoid", 24));
   PT_ASSERT_OK_AND_ASSIGN(const TransferMethod source, BuiltinMethod("source"));
   PT_ASSERT_OK_AND_ASSIGN(const ListReport baseline,
                           EvaluateList(root + "/data", "humanoid", source));
-  ASSERT_EQ(baseline.scored, 8);
+  ASSERT_EQ(baseline.scored, 24);
   const double source_pmd = baseline.pmd;
   EXPECT_LT(model_pmd, source_pmd);
   std::printf("quick model PMD %.2f, source %.2f\n", model_pmd, source_pmd);
