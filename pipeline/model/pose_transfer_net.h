@@ -138,8 +138,9 @@ at::Tensor FacingBin(const at::Tensor& cos_sin);
 /// Rotations about +Y (B, 3, 3) from (cos, sin) pairs (B, 2), normalised first.
 at::Tensor YawRotation(const at::Tensor& cos_sin);
 
-/// Indices (B, N, k) of the k nearest other points of each point of `points` (B, N, 3)
-/// (no gradient flows through indices).
+/// Indices (B, N, k) of the k nearest other points of each point of `points` (B, N, 3),
+/// nearest first, equally near ones by index (exact: a k-d tree per row, on the CPU; no
+/// gradient flows through indices). Requires k < N.
 at::Tensor NearestNeighbours(const at::Tensor& points, int64_t k);
 
 /// Up to `count` of points (B, N, 3), evenly spaced in input order: (B, min(N, count), 3).
