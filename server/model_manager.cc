@@ -108,6 +108,9 @@ bool ModelManager::Step() {
   std::optional<VersionAction> action;
   {
     absl::MutexLock lock(&mu_);
+    // Every model on disk is known from the first scan, so that a request for one whose
+    // turn to load has not come is told to retry (Unavailable), not that it does not exist.
+    for (const auto& [model_name, versions] : disk) models_[model_name];
     for (const auto& [model_name, versions] : disk) {
       Model& model = models_[model_name];
       std::set<int64_t> candidates, loaded;

@@ -10,6 +10,7 @@
 #include "google/rpc/status.pb.h"
 #include "server/analysis_cache.h"
 #include "server/metrics.h"
+#include "server/model_manager.h"
 #include "server/model_source.h"
 #include "server/status_conversion.h"
 #include "server/work_queue.h"
@@ -104,6 +105,40 @@ TEST(ScanModelRoot, ListsNumberedVersionsAndSkipsTemporaryFolders) {
   EXPECT_FALSE(a[1].fingerprint.empty());
   EXPECT_TRUE(models.at("b").empty());
   EXPECT_TRUE(ScanModelRoot((root / "missing").string()).empty());
+  fs::remove_all(root);
+}
+
+// Models load one at a time; while the first loads, a request for the second, already on
+// disk, is told to retry (Unavailable), and one for a model not on disk is NotFound.
+TEST(ModelManager, ModelsOnDiskAreKnownBeforeTheirTurnToLoad) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::temp_directory_path() / ("pt_manager_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root / "a/1");
+  fs::create_directories(root / "b/1");
+  absl::Notification loading, release;
+  ModelManagerOptions options;
+  options.root = root.string();
+  options.loader = [&](const std::string& directory)
+      -> absl::StatusOr<std::shared_ptr<const pipeline::PoseTransferRunner>> {
+    if (directory.find("/a/") != std::string::npos && !loading.HasBeenNotified()) {
+      loading.Notify();
+      release.WaitForNotification();
+    }
+    return absl::DataLossError("not a model");
+  };
+  absl::StatusOr<std::unique_ptr<ModelManager>> manager = ModelManager::Create(options);
+  ASSERT_TRUE(manager.ok()) << manager.status();
+  loading.WaitForNotification();
+  const absl::StatusOr<ServableHandle> b = (*manager)->Get("b", 0);
+  EXPECT_EQ(b.status().code(), absl::StatusCode::kUnavailable) << b.status();
+  EXPECT_THAT(b.status().message(), HasSubstr("not serving"));
+  EXPECT_EQ((*manager)->Get("c", 0).status().code(), absl::StatusCode::kNotFound);
+  release.Notify();
+  EXPECT_TRUE((*manager)->WaitForIdle(absl::Seconds(30)));
+  const absl::StatusOr<ServableHandle> failed = (*manager)->Get("b", 0);
+  EXPECT_THAT(failed.status().message(), HasSubstr("failed to load"));
+  manager->reset();
   fs::remove_all(root);
 }
 
