@@ -17,6 +17,8 @@ int RunModels(const CliOptions& o, const std::vector<std::string>& args) {
     return server.Fail(s);
   }
   for (const v1::ModelStatus& m : response.models()) {
+    // On disk, but the server has not come to load it yet (it loads one at a time).
+    if (m.versions().empty()) std::printf("%s\tQUEUED\n", m.name().c_str());
     for (const v1::VersionStatus& v : m.versions()) {
       std::printf("%s/%lld\t%s\t%s\t%s%s\n", m.name().c_str(), static_cast<long long>(v.version()),
                   v1::VersionStatus::State_Name(v.state()).c_str(), v.skeleton().c_str(),
