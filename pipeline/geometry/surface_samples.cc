@@ -51,14 +51,21 @@ int StartCorner(const Vertices& V, const Faces& F, int64_t f) {
 std::vector<SurfacePoint> SampleSurface(const Vertices& V, const Faces& F, int64_t count,
                                         uint64_t seed) {
   const int64_t f = F.rows();
-  std::vector<double> area(static_cast<size_t>(f));
+  struct FaceGeometry {
+    double area, perimeter;
+    Vec3 centre, normal;  // normal: unit, from the winding
+  };
+  std::vector<FaceGeometry> faces(static_cast<size_t>(f));
   double total = 0;
   Vec3 centroid = Vec3::Zero();
   for (int64_t i = 0; i < f; ++i) {
     const Vec3 a = Corner(V, F, i, 0), b = Corner(V, F, i, 1), c = Corner(V, F, i, 2);
-    area[static_cast<size_t>(i)] = 0.5 * (b - a).cross(c - a).norm();
-    total += area[static_cast<size_t>(i)];
-    centroid += area[static_cast<size_t>(i)] * (a + b + c) / 3;
+    const Vec3 cross = (b - a).cross(c - a);
+    FaceGeometry& g = faces[static_cast<size_t>(i)];
+    g = {0.5 * cross.norm(), (b - a).norm() + (c - b).norm() + (a - c).norm(), (a + b + c) / 3,
+         cross.normalized()};
+    total += g.area;
+    centroid += g.area * g.centre;
   }
   std::vector<SurfacePoint> out;
   if (!(total > 0) || count <= 0) return out;
@@ -67,17 +74,16 @@ std::vector<SurfacePoint> SampleSurface(const Vertices& V, const Faces& F, int64
   std::vector<int64_t> order;
   std::vector<OrderKey> keys(static_cast<size_t>(f));
   for (int64_t i = 0; i < f; ++i) {
-    if (!(area[static_cast<size_t>(i)] > 0)) continue;
+    const FaceGeometry& g = faces[static_cast<size_t>(i)];
+    if (!(g.area > 0)) continue;
     order.push_back(i);
-    const Vec3 a = Corner(V, F, i, 0), b = Corner(V, F, i, 1), c = Corner(V, F, i, 2);
-    const Vec3 d = (a + b + c) / 3 - centroid;
-    const Vec3 n = (b - a).cross(c - a).normalized();
-    const double perimeter = (b - a).norm() + (c - b).norm() + (a - c).norm();
+    const Vec3 d = g.centre - centroid;
+    const Vec3& n = g.normal;
     OrderKey& key = keys[static_cast<size_t>(i)];
     // Height; of triangles level with each other, the handed term (d x n) . Y (opposite
     // for a mirror image), then the distance from the vertical axis, d . n and size.
     key.shape = {d.y(), d.z() * n.x() - d.x() * n.z(), std::hypot(d.x(), d.z()), d.dot(n),
-                 perimeter};
+                 g.perimeter};
     for (int k = 0; k < 3; ++k) {
       for (int j = 0; j < 3; ++j) key.corners[k][j] = V(F(i, k), j);
     }
@@ -89,7 +95,7 @@ std::vector<SurfacePoint> SampleSurface(const Vertices& V, const Faces& F, int64
   std::vector<double> cumulative(order.size());
   double sum = 0;
   for (size_t i = 0; i < order.size(); ++i) {
-    sum += area[static_cast<size_t>(order[i])];
+    sum += faces[static_cast<size_t>(order[i])].area;
     cumulative[i] = sum;
   }
 
