@@ -1,5 +1,7 @@
 #include "pipeline/codec/draco_codec.h"
 
+#include <algorithm>
+#include <cstdint>
 #include <exception>
 #include <memory>
 #include <set>
@@ -210,6 +212,108 @@ absl::StatusOr<AttributedMesh> ToAttributedMesh(const draco::Mesh& dm,
   return out;
 }
 
+
+// Reads a Draco 2.2 mesh header (bitstream specification: header, metadata, connectivity
+// header) far enough to learn the counts Draco allocates for before it reads any face.
+class HeaderReader {
+ public:
+  explicit HeaderReader(absl::string_view bytes) : bytes_(bytes) {}
+  bool Byte(uint32_t* out) {
+    if (at_ >= bytes_.size()) return false;
+    *out = static_cast<uint8_t>(bytes_[at_++]);
+    return true;
+  }
+  bool Skip(uint32_t n) {
+    if (bytes_.size() - at_ < n) return false;
+    at_ += n;
+    return true;
+  }
+  // LEB128 of a 32-bit value (at most 5 bytes).
+  bool Varint(uint32_t* out) {
+    uint64_t value = 0;
+    for (int shift = 0; shift < 35; shift += 7) {
+      uint32_t b;
+      if (!Byte(&b)) return false;
+      value |= static_cast<uint64_t>(b & 0x7f) << shift;
+      if (!(b & 0x80)) {
+        if (value > UINT32_MAX) return false;
+        *out = static_cast<uint32_t>(value);
+        return true;
+      }
+    }
+    return false;
+  }
+  // One metadata element and its sub-elements (nested at most `depth` deep).
+  bool SkipMetadata(int depth) {
+    uint32_t entries, size, subs;
+    if (depth <= 0 || !Varint(&entries)) return false;
+    for (uint32_t i = 0; i < entries; ++i) {
+      if (!Byte(&size) || !Skip(size) || !Byte(&size) || !Skip(size)) return false;
+    }
+    if (!Varint(&subs)) return false;
+    for (uint32_t i = 0; i < subs; ++i) {
+      if (!Byte(&size) || !Skip(size) || !SkipMetadata(depth - 1)) return false;
+    }
+    return true;
+  }
+
+ private:
+  absl::string_view bytes_;
+  size_t at_ = 0;
+};
+
+// InvalidArgument for a mesh header that cannot be read, ResourceExhausted when the counts
+// it declares (faces, vertices, Edgebreaker symbols) exceed `limits`. Checked before
+// decoding, since Draco sizes its tables from them (a 200-byte stream can ask for 3 GB).
+absl::Status CheckDeclaredCounts(absl::string_view bytes, const MeshLimits& limits) {
+  HeaderReader r(bytes);
+  uint32_t major, minor, type, method, flags_low, flags_high;
+  if (!r.Skip(5) || !r.Byte(&major) || !r.Byte(&minor) || !r.Byte(&type) || !r.Byte(&method) ||
+      !r.Byte(&flags_low) || !r.Byte(&flags_high)) {
+    return absl::InvalidArgumentError("corrupt Draco mesh: truncated header");
+  }
+  if (major != 2 || minor != 2) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "Draco bitstream version ", major, ".", minor,
+        " is not accepted; re-encode with Draco 1.4 or later (bitstream 2.2)"));
+  }
+  const auto corrupt = [] {
+    return absl::InvalidArgumentError(
+        "corrupt Draco mesh: unreadable metadata or connectivity header");
+  };
+  if (flags_high & 0x80) {  // metadata present
+    uint32_t attributes, id;
+    if (!r.Varint(&attributes)) return corrupt();
+    for (uint32_t i = 0; i < attributes; ++i) {
+      if (!r.Varint(&id) || !r.SkipMetadata(/*depth=*/32)) return corrupt();
+    }
+    if (!r.SkipMetadata(/*depth=*/32)) return corrupt();
+  }
+  uint32_t faces = 0, vertices = 0, symbols = 0, splits = 0, skipped;
+  if (method == 0) {  // sequential: faces, points
+    if (!r.Varint(&faces) || !r.Varint(&vertices)) return corrupt();
+  } else if (method == 1) {  // Edgebreaker: traversal type, vertices, faces, ...
+    if (!r.Byte(&skipped) || !r.Varint(&vertices) || !r.Varint(&faces) || !r.Byte(&skipped) ||
+        !r.Varint(&symbols) || !r.Varint(&splits)) {
+      return corrupt();
+    }
+  } else {
+    return absl::InvalidArgumentError(
+        absl::StrCat("corrupt Draco mesh: unknown encoding method ", method));
+  }
+  if (std::max(faces, symbols) > limits.max_faces) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("Draco mesh declares ", std::max(faces, symbols), " faces; at most ",
+                     limits.max_faces, " are accepted"));
+  }
+  if (std::max(vertices, splits) > limits.max_vertices) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("Draco mesh declares ", std::max(vertices, splits), " vertices; at most ",
+                     limits.max_vertices, " are accepted"));
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::Status DracoEncodeOptions::Validate() const {
@@ -302,6 +406,7 @@ absl::StatusOr<AttributedMesh> DecodeDraco(absl::string_view bytes,
       return absl::InvalidArgumentError(
           "Draco input is a point cloud; a triangle mesh is needed");
     }
+    PT_RETURN_IF_ERROR(CheckDeclaredCounts(bytes, options.limits));
     draco::Decoder decoder;
     auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
     if (!decoded.ok()) {

@@ -124,6 +124,30 @@ TEST(DracoCodec, DecodeAppliesLimits) {
   EXPECT_THAT(DecodeDraco(bytes, {.limits = {.max_vertices = 642}}), IsOk());
 }
 
+// Found by request_fuzzer: an Edgebreaker header declaring 268 million faces made Draco
+// allocate 3 GB for its corner table before reading any of them. The declared counts are
+// now checked against the limits first.
+TEST(DracoCodec, DecodeChecksDeclaredCountsBeforeDraco) {
+  // Header (2.2, mesh, Edgebreaker, no metadata), traversal 0, 6 vertices, faces as the
+  // varint d5 fe ff ff 00, no attribute data, 1 symbol, 0 splits.
+  const std::string huge("DRACO\x02\x02\x01\x01\x00\x00\x00\x06\xd5\xfe\xff\xff\x00\x00\x01\x00", 21);
+  EXPECT_THAT(DecodeDraco(huge), StatusIs(absl::StatusCode::kResourceExhausted,
+                                          HasSubstr("declares 268435285 faces")));
+  // The encoder's own streams, sequential and Edgebreaker (with metadata), pass the check.
+  const Mesh mesh = testing::Icosphere(2);
+  for (const DracoMethod method : {DracoMethod::kSequential, DracoMethod::kEdgebreaker}) {
+    PT_ASSERT_OK_AND_ASSIGN(const std::string bytes, EncodeDraco(mesh, {}, {.method = method}));
+    EXPECT_THAT(DecodeDraco(bytes, {.limits = {.max_faces = 320}}), IsOk());
+    EXPECT_THAT(DecodeDraco(bytes, {.limits = {.max_faces = 319}}),
+                StatusIs(absl::StatusCode::kResourceExhausted, HasSubstr("320 faces")));
+  }
+  // Another bitstream version is refused by name.
+  std::string old = huge;
+  old[6] = 1;
+  EXPECT_THAT(DecodeDraco(old), StatusIs(absl::StatusCode::kInvalidArgument,
+                                         HasSubstr("version 2.1")));
+}
+
 TEST(DracoCodec, DecodeRefusesEmptyTruncatedAndForeignBytes) {
   PT_ASSERT_OK_AND_ASSIGN(const std::string bytes, EncodeDraco(testing::Icosphere(2), {}));
   EXPECT_THAT(DecodeDraco(""), StatusIs(absl::StatusCode::kInvalidArgument));
