@@ -69,7 +69,8 @@ void AnalyzeLabelled(PoseTransferNet& net, const TrainingBatch& batch, const Los
         {label.select(-1, 0) * jitter.cos() - label.select(-1, 1) * jitter.sin(),
          label.select(-1, 1) * jitter.cos() + label.select(-1, 0) * jitter.sin()},
         -1);
-    analysis[r] = net->Analyze(batch.points[r], jittered);
+    // Only the sources A and D are skinned and refined: B and C need no point encoding.
+    analysis[r] = net->Analyze(batch.points[r], jittered, /*encode_points=*/r == 0 || r == 3);
     l.facing = l.facing + at::cross_entropy_loss(analysis[r].facing_logits, FacingBin(label)) / 4;
     l.keypoint = l.keypoint + (analysis[r].keypoints - batch.keypoints[r]).square().sum(-1).mean() / 4;
   }
@@ -107,7 +108,7 @@ StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
   // Main transfer: identity 1 into identity 2's pose (no truth exists for it).
   const TransferResult main = TransferPose(net, analysis[A], analysis[C], weights_a);
   // Cycle: identity 2 (pose d) into the pose of the result must give back C.
-  const MeshAnalysis generated = net->Analyze(Canonical(main.refined));
+  const MeshAnalysis generated = net->Analyze(Canonical(main.refined), {}, /*encode_points=*/false);
   const TransferResult cycle = TransferPose(net, analysis[D], generated, weights_d);
   // Self: identity 1 into its own other pose must give that pose.
   const TransferResult self = TransferPose(net, analysis[A], analysis[B], weights_a);
