@@ -183,8 +183,8 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
     c.validate_every = 100;
     c.validation_pairs = 4;
   } else if (preset == "default") {
-    c.facing_steps = 10000;
-    c.label_steps = 2000;
+    c.facing_steps = 12000;
+    c.label_steps = 1500;
     c.steps = 600;
     c.batch = 4;
     c.points = 1024;
