@@ -215,6 +215,10 @@ double LearningRate(const TrainConfig& config, int64_t step) {
   return lr;
 }
 
+std::string PhaseCheckpointPath(const std::string& work_dir, int64_t step) {
+  return absl::StrCat(work_dir, "/checkpoint_step", step, ".pt");
+}
+
 std::string TrainCommand(const TrainConfig& config) {
   std::string command =
       absl::StrFormat("posetransfer-train --preset %s --data %s --species %s --name %s --seed %d",
@@ -382,7 +386,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   const std::string csv_path = config.work_dir + "/log.csv";
   std::ofstream csv;
   if (lead) csv.open(csv_path, step == 0 ? std::ios::trunc : std::ios::app);
-  if (lead && step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,lr,steps_per_s,val_pmd\n";
+  if (lead && step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,grad_norm,lr,steps_per_s,val_pmd\n";
   const std::string list = config.species;
   double last_val = -1;
   auto start = std::chrono::steady_clock::now();
@@ -406,7 +410,8 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
     optimizer->zero_grad();
     l.total.backward();
     if (group) PT_RETURN_IF_ERROR(group->AverageGradients(net->parameters()));
-    torch::nn::utils::clip_grad_norm_(net->parameters(), 1.0);
+    // The norm before clipping: a jump in it is the first sign of a run going astray.
+    const double grad_norm = torch::nn::utils::clip_grad_norm_(net->parameters(), 1.0);
     optimizer->step();
     ++step;
     if (lead && step == config.facing_steps) {
@@ -431,16 +436,25 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
       const double values[] = {l.total.item<double>(), l.keypoint.item<double>(), l.skin.item<double>(),
                                l.cycle.item<double>(), l.self.item<double>(), l.edge.item<double>(),
                                l.facing.item<double>()};
-      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.3g,%.3f,%s\n", step, values[0],
-                             values[1], values[2], values[3], values[4], values[5], values[6], lr, rate,
+      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%.3g,%.3f,%s\n", step,
+                             values[0], values[1], values[2], values[3], values[4], values[5],
+                             values[6], grad_norm, lr, rate,
                              last_val >= 0 ? absl::StrFormat("%.3f", last_val) : "")
           << std::flush;
       say(absl::StrFormat(
-          "step %d/%d  loss %.4g (kp %.3g skin %.3g cycle %.3g self %.3g facing %.3g)  %.2f steps/s  ETA %.0f s%s",
-          step, total_steps, values[0], values[1], values[2], values[3], values[4], values[6], rate, eta,
+          "step %d/%d  loss %.4g (kp %.3g skin %.3g cycle %.3g self %.3g facing %.3g)  grad %.3g  %.2f steps/s  ETA %.0f s%s",
+          step, total_steps, values[0], values[1], values[2], values[3], values[4], values[6], grad_norm, rate, eta,
           last_val >= 0 ? absl::StrFormat("  val PMD %.2f", last_val) : ""));
     }
     if (step % config.checkpoint_every == 0) PT_RETURN_IF_ERROR(save_checkpoint());
+    if (lead && (step == config.facing_steps || step == whole_model_from) && step < total_steps) {
+      // A copy at each phase boundary, so a later phase can be run again (with another
+      // budget) without the earlier ones: copy it over checkpoint.pt and resume.
+      PT_RETURN_IF_ERROR(save_checkpoint());
+      fs::copy_file(checkpoint, PhaseCheckpointPath(config.work_dir, step),
+                    fs::copy_options::overwrite_existing, error);
+      if (error) return absl::InternalError(absl::StrCat("cannot copy the checkpoint: ", error.message()));
+    }
   }
   PT_RETURN_IF_ERROR(save_checkpoint());
   if (group) PT_RETURN_IF_ERROR(group->Barrier());

@@ -68,9 +68,15 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset);
 /// the phase (facing, keypoint, whole model) the step is in.
 double LearningRate(const TrainConfig& config, int64_t step);
 
+/// The copy of the checkpoint Train keeps where a phase ends at `step` (facing_steps and
+/// facing_steps + label_steps): WORK_DIR/checkpoint_step<step>.pt.
+std::string PhaseCheckpointPath(const std::string& work_dir, int64_t step);
+
 /// Trains (resuming from work_dir/checkpoint.pt when it exists and matches the
 /// configuration in everything but the step budgets), then publishes a version
-/// (rank 0; other ranks return version 0 and an empty directory). `progress` gets one line per log step.
+/// (rank 0; other ranks return version 0 and an empty directory). `progress` gets one line
+/// per log step. log.csv has one row per log step; its grad_norm column is the gradient
+/// norm before clipping to 1.
 absl::StatusOr<PublishedModel> Train(const TrainConfig& config,
                                      const std::function<void(const std::string&)>& progress);
 

@@ -1,5 +1,7 @@
 // The learned pipeline's building blocks: pseudo labels, gradients through every network,
 // the model repository and the inference runner.
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -26,7 +28,9 @@
 #include "pipeline/train/losses.h"
 #include "pipeline/train/trainer.h"
 #include "pipeline/train/training_set.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 #include "pipeline/common/file_io.h"
 #include "tests/testing/status_matchers.h"
 
@@ -439,6 +443,35 @@ TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
   bool resumed = false;
   for (const std::string& l : lines) resumed |= l.find("at step 40") != std::string::npos;
   EXPECT_TRUE(resumed);
+  // Each log row carries the gradient norm (before clipping) of its step.
+  {
+    std::ifstream csv(root + "/work/log.csv");
+    std::string header, row, last;
+    std::getline(csv, header);
+    while (std::getline(csv, row)) last = row;
+    const std::vector<std::string> names = absl::StrSplit(header, ',');
+    const std::vector<std::string> cells = absl::StrSplit(last, ',');
+    const auto column = std::find(names.begin(), names.end(), "grad_norm");
+    ASSERT_NE(column, names.end()) << header;
+    ASSERT_EQ(cells.size(), names.size()) << last;
+    double grad_norm = 0;
+    ASSERT_TRUE(absl::SimpleAtod(cells[static_cast<size_t>(column - names.begin())], &grad_norm));
+    EXPECT_GT(grad_norm, 0.0);
+    EXPECT_TRUE(std::isfinite(grad_norm));
+  }
+  // Where the facing warm-up and the label phase end, a copy of the checkpoint stays:
+  // put back, the whole-model phase runs again from its start, here with a larger budget.
+  EXPECT_TRUE(std::filesystem::exists(PhaseCheckpointPath(root + "/work", 10)));
+  ASSERT_TRUE(std::filesystem::exists(PhaseCheckpointPath(root + "/work", 20)));
+  std::filesystem::copy_file(PhaseCheckpointPath(root + "/work", 20), root + "/work/checkpoint.pt",
+                             std::filesystem::copy_options::overwrite_existing);
+  config.steps = 30;
+  lines.clear();
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel third,
+                          Train(config, [&](const std::string& l) { lines.push_back(l); }));
+  EXPECT_EQ(third.version, 3);
+  EXPECT_THAT(lines, ::testing::Contains(::testing::HasSubstr("at step 20")));
+  EXPECT_THAT(lines, ::testing::Contains(::testing::HasSubstr("step 50/50")));
   PT_ASSERT_OK_AND_ASSIGN(auto runner, PoseTransferRunner::Load(second.directory, {.threads = 1}));
   const synth::Character a = synth::BuildCharacter(Humanoid24Tree(), "a", 5);
   PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r, runner->Transfer(a.train.mesh, a.test.mesh, {}));
