@@ -1,7 +1,5 @@
 #include "server/pose_transfer_server.h"
 
-#include <thread>
-
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 
 #include "server/token_authenticator.h"
@@ -11,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/synchronization/notification.h"
+#include "pipeline/common/cpu_count.h"
 #include "server/analysis_cache.h"
 #include "server/metrics_http.h"
 #include "server/pose_transfer_service.h"
@@ -77,8 +76,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferServer>> PoseTransferServer::Start(
   pipeline::RunnerOptions runner;
   runner.threads = options.torch_threads > 0
                        ? options.torch_threads
-                       : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) /
-                                         options.worker_threads);
+                       : std::max(1, pipeline::UsableCpuCount() / options.worker_threads);
   runner.limits.max_vertices = options.limits.max_vertices;
   ModelManagerOptions m;
   m.root = options.model_root;

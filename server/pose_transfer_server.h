@@ -29,7 +29,8 @@ struct ServerOptions {
   /// Workers running transfers, and how many admitted calls may wait for one.
   int worker_threads = 2;
   int queue_depth = 16;
-  /// LibTorch intra-op threads per transfer (0 = hardware concurrency / workers).
+  /// LibTorch intra-op threads per transfer (0 = UsableCpuCount() / workers: the CPUs the
+  /// affinity mask and cgroup quota allow, not the host's).
   int torch_threads = 0;
   /// Source analyses kept (0 disables the cache).
   size_t analysis_cache_entries = 64;

@@ -18,7 +18,8 @@ ABSL_FLAG(int64_t, max_vertices, 200000, "most vertices per mesh");
 ABSL_FLAG(int, max_targets, 256, "most targets per TransferMotion call");
 ABSL_FLAG(int, worker_threads, 2, "threads running transfers");
 ABSL_FLAG(int, queue_depth, 16, "admitted calls that may wait for a worker");
-ABSL_FLAG(int, torch_threads, 0, "LibTorch threads (0 = cores / workers)");
+ABSL_FLAG(int, torch_threads, 0,
+          "LibTorch threads (0 = usable CPUs / workers; usable: the affinity mask and cgroup CPU quota)");
 ABSL_FLAG(int, cache_entries, 64, "source analyses kept for repeated sources (0 = off)");
 ABSL_FLAG(std::string, metrics_address, "", "host:port for Prometheus /metrics ('' = off)");
 ABSL_FLAG(double, drain_seconds, 10.0, "on SIGTERM, how long in-flight calls may finish");

@@ -23,6 +23,10 @@ posetransfer_add_test(geometry_test LABEL notorch
     pipeline/geometry/unique_edges_test.cc
   LIBS posetransfer_geometry posetransfer_codec)
 
+posetransfer_add_test(common_test LABEL notorch
+  SOURCES pipeline/common/cpu_count_test.cc
+  LIBS posetransfer_common)
+
 posetransfer_add_test(skeleton_test LABEL notorch
   SOURCES pipeline/skeleton/kinematic_tree_test.cc
   LIBS posetransfer_skeleton)

@@ -1,12 +1,11 @@
 #include "pipeline/inference/pose_transfer_runner.h"
 
-#include <thread>
-
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 #include <torch/nn.h>
 
 #include "absl/strings/str_cat.h"
+#include "pipeline/common/cpu_count.h"
 #include "pipeline/common/status_macros.h"
 #include "pipeline/geometry/surface_samples.h"
 #include "pipeline/inference/transfer_with_network.h"
@@ -173,9 +172,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   PT_ASSIGN_OR_RETURN(state->model, LoadModelVersion(directory));
   state->joint_names = state->model.net->tree().joint_names();
   state->joint_parents = state->model.net->tree().parents();
-  at::set_num_threads(options.threads > 0
-                          ? options.threads
-                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  at::set_num_threads(options.threads > 0 ? options.threads : UsableCpuCount());
   return std::unique_ptr<PoseTransferRunner>(new PoseTransferRunner(std::move(state)));
 }
 

@@ -15,6 +15,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "pipeline/codec/mesh_file.h"
+#include "pipeline/common/cpu_count.h"
 #include "pipeline/common/file_io.h"
 #include "pipeline/common/status_macros.h"
 #include "pipeline/data/mesh_record.h"
@@ -166,8 +167,7 @@ absl::Status GenerateDataset(const DatasetOptions& options, const std::string& r
       }
     }
   }
-  const int threads = options.threads > 0 ? options.threads
-                                          : std::max(1u, std::thread::hardware_concurrency());
+  const int threads = options.threads > 0 ? options.threads : UsableCpuCount();
   std::atomic<size_t> next{0};
   std::mutex progress_mutex;
   std::vector<std::thread> workers;

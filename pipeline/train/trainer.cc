@@ -6,7 +6,6 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <thread>
 
 #include <ATen/Parallel.h>
 #include <nlohmann/json.hpp>
@@ -18,6 +17,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "pipeline/codec/mesh_file.h"
+#include "pipeline/common/cpu_count.h"
 #include "pipeline/common/file_io.h"
 #include "pipeline/common/status_macros.h"
 #include "pipeline/data/mesh_record.h"
@@ -305,8 +305,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   auto say = [&](const std::string& line) {
     if (progress) progress(line);
   };
-  at::set_num_threads(config.threads > 0 ? config.threads
-                                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  at::set_num_threads(config.threads > 0 ? config.threads : UsableCpuCount());
   at::manual_seed(config.seed);
   PT_ASSIGN_OR_RETURN(const TrainingSet set, TrainingSet::Load(config.data, config.species));
   PT_ASSIGN_OR_RETURN(const KinematicTree* tree, StandardTree(set.tree));
