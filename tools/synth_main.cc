@@ -29,7 +29,7 @@ ABSL_FLAG(int, train_humanoids, 0,
           "identities and pairs do not depend on it.");
 ABSL_FLAG(int, train_quadrupeds, 0, "Training quadruped identities, as --train_humanoids.");
 ABSL_FLAG(uint64_t, seed, 20261213, "Seed of everything generated.");
-ABSL_FLAG(int, threads, 0, "Meshing threads; 0 = all cores.");
+ABSL_FLAG(int, threads, 0, "Meshing threads; 0 = the CPUs this process may use.");
 ABSL_FLAG(std::string, contact_sheet, "",
           "PNG to write with sample identities and poses (default OUT/contact_sheet.png).");
 

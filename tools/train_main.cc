@@ -31,7 +31,7 @@ ABSL_FLAG(std::string, name, "", "Model name (default: the species).");
 ABSL_FLAG(std::string, work_dir, "", "Checkpoints and logs (default: work/NAME).");
 ABSL_FLAG(int64_t, steps, 0, "Override the preset's number of steps.");
 ABSL_FLAG(uint64_t, seed, 1, "Seed of initialisation and sampling.");
-ABSL_FLAG(int, threads, 0, "LibTorch threads; 0 = all cores.");
+ABSL_FLAG(int, threads, 0, "LibTorch threads; 0 = the CPUs this process may use.");
 ABSL_FLAG(int64_t, facing_steps, -1, "Override the preset's facing warm-up steps.");
 ABSL_FLAG(int64_t, label_steps, -1, "Override the preset's label-phase steps (keypoints, facing, skinning; no transfers).");
 ABSL_FLAG(int, facing_points, 0, "Override the facing network's point count (0 = the preset's).");

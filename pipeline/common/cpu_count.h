@@ -20,7 +20,7 @@ std::optional<int> CpusFromCfsQuota(absl::string_view quota_us, absl::string_vie
 
 /// CPUs this process may run on: those of its affinity mask (taskset, cpusets), capped by
 /// the CPU quota of its cgroup and of every cgroup above it (v2, or v1's cpu controller);
-/// at least 1. What every "0 = all cores" thread setting means.
+/// at least 1. What every "0 = all cores" thread setting of the project means.
 int UsableCpuCount();
 
 }  // namespace posetransfer::pipeline

@@ -22,7 +22,7 @@
 namespace posetransfer::pipeline {
 
 struct RunnerOptions {
-  /// Intra-op threads for LibTorch; 0 = the hardware concurrency.
+  /// Intra-op threads for LibTorch; 0 = UsableCpuCount() (affinity mask and cgroup quota).
   int threads = 0;
   /// Meshes larger than this are refused (ResourceExhausted).
   MeshLimits limits;

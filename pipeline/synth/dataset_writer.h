@@ -39,7 +39,7 @@ struct DatasetOptions {
   int humanoid_pairs = 200;
   int quadruped_pairs = 100;
   int cross_resolution_pairs = 100;
-  /// Worker threads for meshing; 0 uses the hardware concurrency.
+  /// Worker threads for meshing; 0 = UsableCpuCount() (affinity mask and cgroup quota).
   int threads = 0;
 
   /// InvalidArgument naming the first bad field.
