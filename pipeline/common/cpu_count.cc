@@ -35,27 +35,27 @@ std::optional<int> Min(std::optional<int> a, std::optional<int> b) {
   return std::min(*a, *b);
 }
 
-// The quota of the cgroup v2 at `path` (relative to /sys/fs/cgroup) and its ancestors.
-std::optional<int> CgroupV2Cpus(std::string path) {
+// The smallest quota of the cgroup at `path` (as /proc/self/cgroup names it) and of every
+// cgroup above it; `quota_at` reads one cgroup's quota from its path.
+template <typename QuotaAt>
+std::optional<int> SmallestQuotaUpward(std::string path, QuotaAt quota_at) {
   std::optional<int> cpus;
   while (true) {
-    cpus = Min(cpus, CpusFromCpuMax(ReadLine("/sys/fs/cgroup" + path + "/cpu.max")));
+    cpus = Min(cpus, quota_at(path));
     if (path.empty() || path == "/") return cpus;
     path = path.substr(0, path.rfind('/'));
   }
 }
 
-// The quota of cgroup v1's cpu controller at `path` and its ancestors (the hierarchy is
-// mounted at /sys/fs/cgroup/cpu; inside a container it is the container's own cgroup).
-std::optional<int> CgroupV1Cpus(std::string path) {
-  std::optional<int> cpus;
-  while (true) {
-    const std::string dir = "/sys/fs/cgroup/cpu" + path;
-    cpus = Min(cpus, CpusFromCfsQuota(ReadLine(dir + "/cpu.cfs_quota_us"),
-                                      ReadLine(dir + "/cpu.cfs_period_us")));
-    if (path.empty() || path == "/") return cpus;
-    path = path.substr(0, path.rfind('/'));
-  }
+// cgroup v2 keeps `cpu.max` in /sys/fs/cgroup/PATH; v1's cpu controller is mounted at
+// /sys/fs/cgroup/cpu (inside a container its root is the container's own cgroup, so the
+// walk up reaches the container's quota even where PATH names the host's hierarchy).
+std::optional<int> CgroupV2Quota(const std::string& path) {
+  return CpusFromCpuMax(ReadLine("/sys/fs/cgroup" + path + "/cpu.max"));
+}
+std::optional<int> CgroupV1Quota(const std::string& path) {
+  const std::string dir = "/sys/fs/cgroup/cpu" + path;
+  return CpusFromCfsQuota(ReadLine(dir + "/cpu.cfs_quota_us"), ReadLine(dir + "/cpu.cfs_period_us"));
 }
 
 }  // namespace
@@ -91,10 +91,10 @@ int UsableCpuCount() {
   while (std::getline(in, line)) {
     const std::vector<std::string> f = absl::StrSplit(line, absl::MaxSplits(':', 2));
     if (f.size() != 3) continue;
-    if (f[0] == "0" && f[1].empty()) quota = Min(quota, CgroupV2Cpus(f[2]));
+    if (f[0] == "0" && f[1].empty()) quota = Min(quota, SmallestQuotaUpward(f[2], CgroupV2Quota));
     const std::vector<absl::string_view> controllers = absl::StrSplit(f[1], ',');
     if (std::find(controllers.begin(), controllers.end(), "cpu") != controllers.end()) {
-      quota = Min(quota, CgroupV1Cpus(f[2]));
+      quota = Min(quota, SmallestQuotaUpward(f[2], CgroupV1Quota));
     }
   }
   return quota ? std::min(cpus, *quota) : cpus;
