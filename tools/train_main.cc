@@ -40,6 +40,9 @@ ABSL_FLAG(int, facing_neighbours, 0,
 ABSL_FLAG(int, surface_samples, -1,
           "Override the surface points the facing network and detector read of a client's mesh "
           "(0 = its vertices).");
+ABSL_FLAG(double, max_tilt, -1,
+          "Tilt each training mesh about a random horizontal axis by up to this many degrees "
+          "(bodies lying, swimming, crawling); 0 = upright.");
 ABSL_FLAG(double, surface_fraction, -1,
           "Override the share of training identities sampled on their surface instead of as "
           "a vertex subset.");
@@ -125,6 +128,7 @@ int main(int argc, char** argv) {
   if (absl::GetFlag(FLAGS_surface_fraction) >= 0) {
     config->augment.surface_fraction = absl::GetFlag(FLAGS_surface_fraction);
   }
+  if (absl::GetFlag(FLAGS_max_tilt) >= 0) config->augment.max_tilt_degrees = absl::GetFlag(FLAGS_max_tilt);
   if (absl::GetFlag(FLAGS_facing_neighbours) > 0) {
     config->net.facing_neighbours = absl::GetFlag(FLAGS_facing_neighbours);
   }

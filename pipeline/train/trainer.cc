@@ -119,6 +119,9 @@ absl::Status TrainConfig::Validate() const {
   if (!(augment.surface_fraction >= 0 && augment.surface_fraction <= 1)) {
     return absl::InvalidArgumentError("surface_fraction must be in [0, 1]");
   }
+  if (!(augment.max_tilt_degrees >= 0 && augment.max_tilt_degrees <= 180)) {
+    return absl::InvalidArgumentError("max_tilt must be in [0, 180] degrees");
+  }
   if (min_points != 0 && (min_points < 16 || min_points > points)) {
     return absl::InvalidArgumentError("min_points must be 0 or in [16, points]");
   }
@@ -165,6 +168,8 @@ std::string TrainConfig::ToJson() const {
                         {"noise", augment.noise},
                         {"random_yaw", augment.random_yaw},
                         {"surface_fraction", augment.surface_fraction}}}};
+  // Only when set: configurations (and checkpoints) made before the option stay equal.
+  if (augment.max_tilt_degrees > 0) j["augment"]["max_tilt_degrees"] = augment.max_tilt_degrees;
   return j.dump();
 }
 
@@ -237,6 +242,7 @@ std::string TrainCommand(const TrainConfig& config) {
   add("facing_neighbours", config.net.facing_neighbours, preset->net.facing_neighbours);
   add("surface_samples", config.net.surface_samples, preset->net.surface_samples);
   add("surface_fraction", config.augment.surface_fraction, preset->augment.surface_fraction);
+  add("max_tilt", config.augment.max_tilt_degrees, preset->augment.max_tilt_degrees);
   add("skin_weight", config.loss.skin, preset->loss.skin);
   add("cycle_weight", config.loss.cycle, preset->loss.cycle);
   add("self_weight", config.loss.self, preset->loss.self);

@@ -1,6 +1,7 @@
 #include "pipeline/train/training_set.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <numeric>
 
@@ -113,8 +114,15 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
         const int role = side * 2 + pose;
         const size_t p = pose == 0 ? p0 : p1;
         const float yaw = augment.random_yaw ? static_cast<float>(2 * M_PI * u(rng)) : 0.0f;
+        Eigen::Matrix3f tilt = Eigen::Matrix3f::Identity();
+        if (augment.max_tilt_degrees > 0) {
+          const float axis = static_cast<float>(2 * M_PI * u(rng));
+          const float angle = static_cast<float>(augment.max_tilt_degrees * M_PI / 180 * u(rng));
+          tilt = Eigen::AngleAxisf(angle, Eigen::Vector3f(std::cos(axis), 0, std::sin(axis)))
+                     .toRotationMatrix();
+        }
         const Eigen::Matrix3f R =
-            Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY()).toRotationMatrix() *
+            tilt * Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY()).toRotationMatrix() *
             aniso.asDiagonal();
         Vertices V(points, 3);
         if (surface.empty()) {

@@ -40,6 +40,10 @@ struct AugmentOptions {
   /// Share of identities whose points are spread evenly over the surface (SampleSurface,
   /// as a client's mesh is read) instead of a random subset of its vertices.
   double surface_fraction = 0.5;
+  /// Each mesh is tilted about a random horizontal axis by an angle drawn from
+  /// [0, max_tilt_degrees] (with its labels), so the networks also see bodies lying,
+  /// swimming or crawling; 0 keeps every body upright (and draws nothing from the rng).
+  double max_tilt_degrees = 0;
 };
 
 /// One batch of quadruples. Role r: 0 = A (identity 1, pose a: the source), 1 = B

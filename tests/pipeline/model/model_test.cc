@@ -81,6 +81,39 @@ TEST(GmmPseudoLabels, RowsSumToOneAndFavourTheNearestBone) {
   EXPECT_GT((w.argmax(-1) == nearest).to(at::kFloat).mean().item<float>(), 0.5f);
 }
 
+// max_tilt leans whole bodies (the spine, pelvis to neck, leaves +Y) and moves the
+// keypoint labels with the points: every label stays inside its points' bounds.
+TEST(SampleBatch, TiltLeansBodiesWithTheirLabels) {
+  const TrainingSet set = SmallTrainingSet();
+  const KinematicTree& tree = Humanoid24Tree();
+  const int64_t pelvis = *tree.JointIndex("pelvis"), neck = *tree.JointIndex("neck");
+  // Largest angle (degrees) between a spine and +Y over the batch's meshes.
+  auto max_lean = [&](const TrainingBatch& batch) {
+    double most = 0;
+    for (int r = 0; r < 4; ++r) {
+      const at::Tensor spine = batch.keypoints[r].select(1, neck) - batch.keypoints[r].select(1, pelvis);
+      const at::Tensor cos_y = spine.select(-1, 1) / spine.norm(2, -1);
+      most = std::max(most, at::acos(cos_y.clamp(-1, 1)).max().item<double>() * 180 / M_PI);
+    }
+    return most;
+  };
+  std::mt19937_64 rng(3);
+  const double upright = max_lean(SampleBatch(set, 16, 256, {}, rng));
+  AugmentOptions tilted;
+  tilted.max_tilt_degrees = 90;
+  const TrainingBatch batch = SampleBatch(set, 16, 256, tilted, rng);
+  const double leaning = max_lean(batch);
+  RecordProperty("upright_degrees", std::to_string(upright));
+  RecordProperty("leaning_degrees", std::to_string(leaning));
+  EXPECT_LT(upright, 30.0);
+  EXPECT_GT(leaning, 60.0);
+  for (int r = 0; r < 4; ++r) {
+    const at::Tensor lo = std::get<0>(batch.points[r].min(1, true)) - 0.05;
+    const at::Tensor hi = std::get<0>(batch.points[r].max(1, true)) + 0.05;
+    EXPECT_TRUE(((batch.keypoints[r] >= lo) & (batch.keypoints[r] <= hi)).all().item<bool>()) << r;
+  }
+}
+
 TEST(Losses, GradientsReachEveryNetwork) {
   const TrainingSet set = SmallTrainingSet();
   std::mt19937_64 rng(1);
