@@ -455,7 +455,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
     if (lead && (step == config.facing_steps || step == whole_model_from) && step < total_steps) {
       // A copy at each phase boundary, so a later phase can be run again (with another
       // budget) without the earlier ones: copy it over checkpoint.pt and resume.
-      PT_RETURN_IF_ERROR(save_checkpoint());
+      if (step % config.checkpoint_every != 0) PT_RETURN_IF_ERROR(save_checkpoint());
       fs::copy_file(checkpoint, PhaseCheckpointPath(config.work_dir, step),
                     fs::copy_options::overwrite_existing, error);
       if (error) return absl::InternalError(absl::StrCat("cannot copy the checkpoint: ", error.message()));
