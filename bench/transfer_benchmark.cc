@@ -1,12 +1,15 @@
 // Per-request cost of the shipped humanoid model on this machine: one transfer of two
 // ~7k-vertex meshes through PoseTransferRunner, and its parts (a cached source skips its
-// analysis).
+// analysis; a sphere, whose facing is ambiguous, gets the 8-turn facing ensemble).
 //   build/bin/transfer_benchmark [--benchmark_filter=...]
 // Reads models/humanoid/1 and samples/ relative to the project root (compiled in).
 #include <benchmark/benchmark.h>
 
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <memory>
+#include <vector>
 
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/inference/pose_transfer_runner.h"
@@ -16,8 +19,38 @@ namespace {
 
 struct Fixture {
   std::unique_ptr<PoseTransferRunner> runner;
-  Mesh source, target;
+  Mesh source, target, sphere;
 };
+
+// A unit latitude-longitude sphere (rings x segments quads between the poles), +Y up.
+Mesh Sphere(int rings, int segments) {
+  Mesh m;
+  m.V.resize(2 + (rings - 1) * segments, 3);
+  m.V.row(0) << 0, 1, 0;
+  m.V.row(m.V.rows() - 1) << 0, -1, 0;
+  for (int r = 1; r < rings; ++r) {
+    for (int s = 0; s < segments; ++s) {
+      const double theta = M_PI * r / rings, phi = 2 * M_PI * s / segments;
+      m.V.row(1 + (r - 1) * segments + s) << std::sin(theta) * std::cos(phi), std::cos(theta),
+          std::sin(theta) * std::sin(phi);
+    }
+  }
+  auto at = [&](int r, int s) { return 1 + (r - 1) * segments + (s % segments); };
+  std::vector<std::array<int32_t, 3>> faces;
+  for (int s = 0; s < segments; ++s) {
+    faces.push_back({0, at(1, s + 1), at(1, s)});
+    faces.push_back({static_cast<int32_t>(m.V.rows() - 1), at(rings - 1, s), at(rings - 1, s + 1)});
+    for (int r = 1; r + 1 < rings; ++r) {
+      faces.push_back({at(r, s), at(r, s + 1), at(r + 1, s)});
+      faces.push_back({at(r, s + 1), at(r + 1, s + 1), at(r + 1, s)});
+    }
+  }
+  m.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
+  for (size_t i = 0; i < faces.size(); ++i) {
+    m.F.row(static_cast<Eigen::Index>(i)) << faces[i][0], faces[i][1], faces[i][2];
+  }
+  return m;
+}
 
 const Fixture* Load() {
   static const Fixture* fixture = [] {
@@ -34,6 +67,7 @@ const Fixture* Load() {
     f->runner = *std::move(runner);
     f->source = s->mesh;
     f->target = t->mesh;
+    f->sphere = Sphere(60, 112);  // 6,610 vertices, like the sample
     (void)f->runner->Transfer(f->source, f->target, {});  // LibTorch's first-call set-up
     return f;
   }();
@@ -65,6 +99,15 @@ BENCHMARK_CAPTURE(BM_AnalyzeOneMesh, source, AnalysisRole::kSource)
 BENCHMARK_CAPTURE(BM_AnalyzeOneMesh, target, AnalysisRole::kTarget)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+void BM_AnalyzeAmbiguousTarget(benchmark::State& state) {
+  const Fixture* f = Load();
+  for (auto _ : state) {
+    auto a = f->runner->Analyze(f->sphere, {}, AnalysisRole::kTarget);
+    benchmark::DoNotOptimize(a);
+  }
+}
+BENCHMARK(BM_AnalyzeAmbiguousTarget)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_TransferCachedSource(benchmark::State& state) {
   const Fixture* f = Load();

@@ -27,6 +27,10 @@ posetransfer_add_test(common_test LABEL notorch
   SOURCES pipeline/common/cpu_count_test.cc
   LIBS posetransfer_common)
 
+posetransfer_add_test(train_test LABEL notorch
+  SOURCES pipeline/train/gradient_spike_guard_test.cc
+  LIBS posetransfer_spike_guard)
+
 posetransfer_add_test(skeleton_test LABEL notorch
   SOURCES pipeline/skeleton/kinematic_tree_test.cc
   LIBS posetransfer_skeleton)
@@ -117,7 +121,8 @@ if(POSETRANSFER_WITH_TORCH)
     LIBS posetransfer_train posetransfer_model posetransfer_inference posetransfer_synth
          posetransfer_eval posetransfer_codec)
   target_compile_definitions(model_test PRIVATE
-    POSETRANSFER_TRAIN_BINARY="$<TARGET_FILE:posetransfer-train>")
+    POSETRANSFER_TRAIN_BINARY="$<TARGET_FILE:posetransfer-train>"
+    POSETRANSFER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(model_test posetransfer-train)
 endif()
 

@@ -48,6 +48,12 @@ ABSL_FLAG(double, surface_fraction, -1,
           "a vertex subset.");
 ABSL_FLAG(int, validation_pairs, -1, "Override the preset's number of validation pairs.");
 ABSL_FLAG(int, batch, 0, "Override the preset's global batch (quadruples per step).");
+ABSL_FLAG(double, learning_rate, -1, "Override the peak learning rate of the facing and label phases.");
+ABSL_FLAG(double, whole_learning_rate, -1,
+          "Override the whole-model phase's peak learning rate (0 = --learning_rate).");
+ABSL_FLAG(double, spike_factor, -1,
+          "Skip updates whose gradient norm is over this many times the recent median "
+          "(0 = take every update).");
 ABSL_FLAG(double, skin_weight, -1, "Override the skinning loss weight (ablations: 0).");
 ABSL_FLAG(double, cycle_weight, -1, "Override the cycle loss weight (ablations: 0).");
 ABSL_FLAG(double, self_weight, -1, "Override the self-reconstruction loss weight.");
@@ -132,6 +138,11 @@ int main(int argc, char** argv) {
   if (absl::GetFlag(FLAGS_facing_neighbours) > 0) {
     config->net.facing_neighbours = absl::GetFlag(FLAGS_facing_neighbours);
   }
+  if (absl::GetFlag(FLAGS_learning_rate) > 0) config->learning_rate = absl::GetFlag(FLAGS_learning_rate);
+  if (absl::GetFlag(FLAGS_whole_learning_rate) >= 0) {
+    config->whole_learning_rate = absl::GetFlag(FLAGS_whole_learning_rate);
+  }
+  if (absl::GetFlag(FLAGS_spike_factor) >= 0) config->spike_factor = absl::GetFlag(FLAGS_spike_factor);
   for (auto [flag, weight] : {std::pair{&FLAGS_skin_weight, &config->loss.skin},
                               {&FLAGS_cycle_weight, &config->loss.cycle},
                               {&FLAGS_self_weight, &config->loss.self}}) {

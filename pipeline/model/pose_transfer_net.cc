@@ -187,13 +187,15 @@ at::Tensor PoseTransferNetImpl::FacingLogits(const at::Tensor& points) {
       std::get<0>(facing_encoder_->forward(at::cat({p, local}, -1)).max(1)));
 }
 
-at::Tensor PoseTransferNetImpl::FacingLogitsOverTurns(const at::Tensor& points) {
+at::Tensor PoseTransferNetImpl::FacingLogProbsOverTurns(const at::Tensor& points,
+                                                       const std::vector<int64_t>& turn_indices) {
   const int64_t b = points.size(0), n = points.size(1), m = options_.facing_points;
+  const int64_t count = static_cast<int64_t>(turn_indices.size());
   // Interleaved subsets: points o, o + stride, ... (each spread like the whole).
   const int64_t stride = std::max<int64_t>(1, n / m);
   const int64_t subsets = std::min(stride, kFacingSubsets);
   std::vector<at::Tensor> turns, parts;
-  for (int64_t t = 0; t < kFacingTurns; ++t) {
+  for (int64_t t : turn_indices) {
     const double angle = t * (2 * M_PI / kFacingTurns);
     const at::Tensor cs = at::tensor({std::cos(angle), std::sin(angle)}, points.options()).view({1, 2});
     // Rows p R^T turn the points, and their facing, by `angle`.
@@ -204,16 +206,52 @@ at::Tensor PoseTransferNetImpl::FacingLogitsOverTurns(const at::Tensor& points) 
   }
   // (T, S, B, m, 3): every subset in every turn, one batch for the network.
   const at::Tensor turned =
-      at::matmul(at::stack(parts).unsqueeze(0), at::cat(turns, 0).view({kFacingTurns, 1, 1, 3, 3}));
+      at::matmul(at::stack(parts).unsqueeze(0), at::cat(turns, 0).view({count, 1, 1, 3, 3}));
   const at::Tensor log_p = at::log_softmax(FacingLogits(turned.flatten(0, 2)), -1)
-                               .view({kFacingTurns, subsets, b, kFacingBins})
+                               .view({count, subsets, b, kFacingBins})
                                .mean(1);
   // Turn t moves bin i to bin i + shift: its score for bin i sits at i + shift.
   at::Tensor sum = at::zeros({b, kFacingBins}, points.options());
-  for (int64_t t = 0; t < kFacingTurns; ++t) {
-    sum = sum + at::roll(log_p[t], -t * (kFacingBins / kFacingTurns), -1);
+  for (int64_t i = 0; i < count; ++i) {
+    sum = sum + at::roll(log_p[i], -turn_indices[static_cast<size_t>(i)] * (kFacingBins / kFacingTurns), -1);
   }
-  return sum / kFacingTurns;
+  return sum / static_cast<double>(count);
+}
+
+at::Tensor FacingIsAmbiguous(const at::Tensor& log_p) {
+  const at::Tensor p = at::softmax(log_p, -1);
+  // Probability within one bin of bin c (B, 1): columns c - 1, c, c + 1, wrapping.
+  auto near = [&](const at::Tensor& c) {
+    const at::Tensor window =
+        at::cat({(c - 1).remainder(kFacingBins), c, (c + 1).remainder(kFacingBins)}, 1);
+    return p.gather(1, window).sum(1);
+  };
+  const at::Tensor best = p.argmax(-1, true);
+  const at::Tensor at_best = near(best);
+  const at::Tensor opposite = near((best + kFacingBins / 2).remainder(kFacingBins));
+  return (opposite > kFacingOppositeRatio * at_best) | (at_best < kFacingMinConfidence);
+}
+
+at::Tensor PoseTransferNetImpl::FacingLogitsOverTurns(const at::Tensor& points) {
+  const at::Tensor two = FacingLogProbsOverTurns(points, {0, kFacingTurns / 2});
+  const at::Tensor ambiguous = FacingIsAmbiguous(two);  // (B,)
+  if (!ambiguous.any().item<bool>()) return two;
+  // The other turns, for the ambiguous meshes only.
+  const at::Tensor rows = ambiguous.nonzero().squeeze(1);
+  std::vector<int64_t> others;
+  for (int64_t t = 1; t < kFacingTurns; ++t) {
+    if (t != kFacingTurns / 2) others.push_back(t);
+  }
+  const at::Tensor ambiguous_points = points.index_select(0, rows);
+  at::Tensor all = two.index_select(0, rows) * 2;
+  // Two turns per batch: the network's cost grows faster than its batch beyond that.
+  for (size_t i = 0; i < others.size(); i += 2) {
+    const std::vector<int64_t> pair(others.begin() + static_cast<std::ptrdiff_t>(i),
+                                    others.begin() + static_cast<std::ptrdiff_t>(std::min(i + 2, others.size())));
+    all = all + FacingLogProbsOverTurns(ambiguous_points, pair) * static_cast<double>(pair.size());
+  }
+  all = all / kFacingTurns;
+  return two.index_copy(0, rows, all);
 }
 
 MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Tensor& facing,

@@ -54,14 +54,20 @@ struct MeshAnalysis {
 /// Facing is classified into yaw bins (a front/back ambiguity then shows as two peaks
 /// instead of averaging to nothing, as a regressed (cos, sin) would).
 inline constexpr int kFacingBins = 16;
-/// The facing estimate outside training averages kFacingTurns turns (front and back) of
-/// up to kFacingSubsets disjoint point subsets: 8 passes of the facing network (its cost
-/// grows faster than the batch beyond that on this CPU).
-inline constexpr int64_t kFacingTurns = 2;  // divides kFacingBins
+/// The facing estimate outside training averages two opposite turns (front and back) of
+/// up to kFacingSubsets disjoint point subsets (8 passes of the facing network); where
+/// that answer is ambiguous (FacingIsAmbiguous: mostly front against back), it averages
+/// all kFacingTurns turns instead (32 passes).
+inline constexpr int64_t kFacingTurns = 8;  // even, divides kFacingBins
 inline constexpr int64_t kFacingSubsets = 4;
+/// An estimate is ambiguous when the probability within one bin of the bin opposite the
+/// best is over kFacingOppositeRatio x that within one bin of the best, or the latter is
+/// under kFacingMinConfidence.
+inline constexpr double kFacingOppositeRatio = 0.05;
+inline constexpr double kFacingMinConfidence = 0.5;
 /// Points the keypoint detector's edge encoder sees (evenly spaced in input order).
 inline constexpr int64_t kKeypointPoints = 1024;
-static_assert(kFacingBins % kFacingTurns == 0);
+static_assert(kFacingBins % kFacingTurns == 0 && kFacingTurns % 2 == 0);
 
 class PoseTransferNetImpl : public torch::nn::Module {
  public:
@@ -90,12 +96,16 @@ class PoseTransferNetImpl : public torch::nn::Module {
   at::Tensor FacingLogits(const at::Tensor& points);
 
   /// Mean log-probabilities (B, kFacingBins) of FacingLogits over the points turned by
-  /// kFacingTurns multiples of 2 pi / kFacingTurns, each mapped back to the input's
-  /// bins, and over up to kFacingSubsets interleaved subsets of facing_points points
-  /// (as many as the N points hold): the estimate Analyze uses outside training (a
-  /// test-time ensemble that makes the classifier's answer closer to rotation-equivariant
-  /// and less dependent on which points it reads).
+  /// multiples of 2 pi / kFacingTurns, each mapped back to the input's bins, and over up
+  /// to kFacingSubsets interleaved subsets of facing_points points (as many as the N
+  /// points hold): the estimate Analyze uses outside training (a test-time ensemble that
+  /// makes the classifier's answer closer to rotation-equivariant and less dependent on
+  /// which points it reads). The turns are 0 and pi, or all kFacingTurns for the meshes
+  /// whose two-turn answer FacingIsAmbiguous.
   at::Tensor FacingLogitsOverTurns(const at::Tensor& points);
+  /// The same mean over the given `turns` (indices t of turns by t 2 pi / kFacingTurns)
+  /// for every mesh. (B, kFacingBins).
+  at::Tensor FacingLogProbsOverTurns(const at::Tensor& points, const std::vector<int64_t>& turns);
 
   /// Skinning network F^S: weights (B, N, K), rows summing to 1 (softmax), column k for
   /// bone k (joint k -> its primary child).
@@ -134,6 +144,10 @@ at::Tensor FacingFromJoints(const KinematicTree& tree, const at::Tensor& joints)
 
 /// Index (B,) of the yaw bin holding each (cos, sin) facing (B, 2).
 at::Tensor FacingBin(const at::Tensor& cos_sin);
+
+/// Whether each facing estimate, log-probabilities (B, kFacingBins) of the yaw bins, is
+/// ambiguous (kFacingOppositeRatio, kFacingMinConfidence). (B,) bool.
+at::Tensor FacingIsAmbiguous(const at::Tensor& log_p);
 
 /// Rotations about +Y (B, 3, 3) from (cos, sin) pairs (B, 2), normalised first.
 at::Tensor YawRotation(const at::Tensor& cos_sin);

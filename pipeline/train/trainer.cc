@@ -28,6 +28,7 @@
 #include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/render/plot.h"
 #include "pipeline/skeleton/standard_trees.h"
+#include "pipeline/train/gradient_spike_guard.h"
 
 namespace posetransfer::pipeline {
 namespace {
@@ -56,7 +57,11 @@ bool SameModelAndData(const std::string& saved, const std::string& current) {
   nlohmann::json b = nlohmann::json::parse(current, nullptr, /*allow_exceptions=*/false);
   if (a.is_discarded() || b.is_discarded()) return false;
   for (nlohmann::json* j : {&a, &b}) {
-    for (const char* budget : {"facing_steps", "label_steps", "steps"}) j->erase(budget);
+    // The schedule may change between runs: it is not the model or its data.
+    for (const char* key : {"facing_steps", "label_steps", "steps", "learning_rate",
+                            "whole_learning_rate", "spike_factor"}) {
+      j->erase(key);
+    }
   }
   return a == b;
 }
@@ -110,10 +115,11 @@ absl::Status TrainConfig::Validate() const {
     return absl::InvalidArgumentError("species must be humanoid or quadruped");
   }
   if (steps < 1 || facing_steps < 0 || label_steps < 0 || batch < 1 || points < 16 ||
-      learning_rate <= 0 || log_every < 1 || checkpoint_every < 1 || validate_every < 1 ||
+      learning_rate <= 0 || !(whole_learning_rate >= 0) || !(spike_factor >= 0) || log_every < 1 || checkpoint_every < 1 || validate_every < 1 ||
       validation_pairs < 0) {
     return absl::InvalidArgumentError(
-        "steps, batch, points (>= 16), learning_rate and the intervals must be positive");
+        "steps, batch, points (>= 16), learning_rate and the intervals must be positive; "
+        "whole_learning_rate and spike_factor must not be negative");
   }
   PT_RETURN_IF_ERROR(net.Validate());
   if (!(augment.surface_fraction >= 0 && augment.surface_fraction <= 1)) {
@@ -144,6 +150,8 @@ std::string TrainConfig::ToJson() const {
                       {"points", points},
                       {"min_points", min_points},
                       {"learning_rate", learning_rate},
+                      {"whole_learning_rate", whole_learning_rate},
+                      {"spike_factor", spike_factor},
                       {"weight_decay", weight_decay},
                       {"seed", seed},
                       {"network",
@@ -176,6 +184,7 @@ std::string TrainConfig::ToJson() const {
 absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
   TrainConfig c;
   c.preset = preset;
+  c.spike_factor = 10;
   if (preset == "quick") {
     c.facing_steps = 100;
     c.label_steps = 150;
@@ -191,6 +200,7 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
     c.facing_steps = 12000;
     c.label_steps = 1500;
     c.steps = 600;
+    c.whole_learning_rate = 1e-4;
     c.batch = 4;
     c.points = 1024;
     c.min_points = 384;
@@ -205,6 +215,7 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
 
 double LearningRate(const TrainConfig& config, int64_t step) {
   int64_t begin = 0, length = config.facing_steps;
+  double lr = config.learning_rate;
   if (step >= config.facing_steps) {
     begin = config.facing_steps;
     length = config.label_steps;
@@ -212,8 +223,8 @@ double LearningRate(const TrainConfig& config, int64_t step) {
   if (step >= config.facing_steps + config.label_steps) {
     begin = config.facing_steps + config.label_steps;
     length = config.steps;
+    if (config.whole_learning_rate > 0) lr = config.whole_learning_rate;
   }
-  double lr = config.learning_rate;
   for (double f : {0.5, 0.7, 0.85, 0.95}) {
     if (step - begin >= static_cast<int64_t>(f * static_cast<double>(length))) lr *= 0.3;
   }
@@ -238,6 +249,9 @@ std::string TrainCommand(const TrainConfig& config) {
   add("steps", config.steps, preset->steps);
   add("batch", config.batch, preset->batch);
   add("validation_pairs", config.validation_pairs, preset->validation_pairs);
+  add("learning_rate", config.learning_rate, preset->learning_rate);
+  add("whole_learning_rate", config.whole_learning_rate, preset->whole_learning_rate);
+  add("spike_factor", config.spike_factor, preset->spike_factor);
   add("facing_points", config.net.facing_points, preset->net.facing_points);
   add("facing_neighbours", config.net.facing_neighbours, preset->net.facing_neighbours);
   add("surface_samples", config.net.surface_samples, preset->net.surface_samples);
@@ -336,6 +350,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   };
   std::unique_ptr<torch::optim::AdamW> optimizer = make_optimizer();
   std::mt19937_64 rng(config.seed);
+  GradientSpikeGuard spike_guard(config.spike_factor);
   int64_t step = 0;
   std::error_code error;
   fs::create_directories(config.work_dir, error);
@@ -356,6 +371,12 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
         archive.read("rng", saved_rng);
         step = saved_step.item<int64_t>();
         std::istringstream(TensorString(saved_rng)) >> rng;
+        at::Tensor saved_norms;  // absent from checkpoints older than the guard
+        if (archive.try_read("grad_norms", saved_norms)) {
+          saved_norms = saved_norms.to(at::kDouble).contiguous();
+          spike_guard.Restore({saved_norms.data_ptr<double>(),
+                               saved_norms.data_ptr<double>() + saved_norms.numel()});
+        }
         say(absl::StrCat("resumed from ", checkpoint, " at step ", step));
       } else {
         say(absl::StrCat(checkpoint, " belongs to another configuration; starting afresh"));
@@ -380,6 +401,8 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
       archive.write("config", StringTensor(config_json));
       archive.write("step", at::tensor(step, at::kLong));
       archive.write("rng", StringTensor(SaveRng(rng)));
+      const std::vector<double> norms = spike_guard.History();
+      archive.write("grad_norms", at::tensor(at::ArrayRef<double>(norms), at::kDouble));
       archive.save_to(checkpoint + ".tmp");
     } catch (const std::exception& e) {
       return absl::InternalError(absl::StrCat("checkpoint: ", e.what()));
@@ -391,7 +414,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   const std::string csv_path = config.work_dir + "/log.csv";
   std::ofstream csv;
   if (lead) csv.open(csv_path, step == 0 ? std::ios::trunc : std::ios::app);
-  if (lead && step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,grad_norm,lr,steps_per_s,val_pmd\n";
+  if (lead && step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,grad_norm,skipped,lr,steps_per_s,val_pmd\n";
   const std::string list = config.species;
   double last_val = -1;
   auto start = std::chrono::steady_clock::now();
@@ -400,7 +423,10 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   const int64_t total_steps = whole_model_from + config.steps;
   std::uniform_int_distribution<int> point_count(config.min_points > 0 ? config.min_points : config.points,
                                                  config.points);
+  int64_t skipped = 0;  // updates skipped since the last log row
   while (step < total_steps) {
+    // Each phase's loss has gradients of its own size.
+    if (step == config.facing_steps || step == whole_model_from) spike_guard.Reset();
     const double lr = LearningRate(config, step);
     for (auto& group : optimizer->param_groups()) {
       static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
@@ -417,7 +443,13 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
     if (group) PT_RETURN_IF_ERROR(group->AverageGradients(net->parameters()));
     // The norm before clipping: a jump in it is the first sign of a run going astray.
     const double grad_norm = torch::nn::utils::clip_grad_norm_(net->parameters(), 1.0);
-    optimizer->step();
+    if (spike_guard.Accept(grad_norm)) {
+      optimizer->step();
+    } else {
+      ++skipped;
+      say(absl::StrFormat("step %d: skipped the update, gradient norm %.4g > %g x median %.4g",
+                          step + 1, grad_norm, config.spike_factor, spike_guard.last_median()));
+    }
     ++step;
     if (lead && step == config.facing_steps) {
       absl::StatusOr<FacingValidation> v =
@@ -441,11 +473,12 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
       const double values[] = {l.total.item<double>(), l.keypoint.item<double>(), l.skin.item<double>(),
                                l.cycle.item<double>(), l.self.item<double>(), l.edge.item<double>(),
                                l.facing.item<double>()};
-      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%.3g,%.3f,%s\n", step,
+      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%d,%.3g,%.3f,%s\n", step,
                              values[0], values[1], values[2], values[3], values[4], values[5],
-                             values[6], grad_norm, lr, rate,
+                             values[6], grad_norm, skipped, lr, rate,
                              last_val >= 0 ? absl::StrFormat("%.3f", last_val) : "")
           << std::flush;
+      skipped = 0;
       say(absl::StrFormat(
           "step %d/%d  loss %.4g (kp %.3g skin %.3g cycle %.3g self %.3g facing %.3g)  grad %.3g  %.2f steps/s  ETA %.0f s%s",
           step, total_steps, values[0], values[1], values[2], values[3], values[4], values[6], grad_norm, rate, eta,

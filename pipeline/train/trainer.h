@@ -39,6 +39,14 @@ struct TrainConfig {
   /// `points`), so the detector sees sparse (low-poly) and dense samplings.
   int min_points = 0;
   double learning_rate = 1e-3;
+  /// The whole-model phase's peak learning rate (0: learning_rate). That phase fine-tunes
+  /// networks the earlier phases have converged; restarting them at a high rate can make
+  /// the run diverge.
+  double whole_learning_rate = 0;
+  /// Updates whose gradient norm (before clipping) is more than spike_factor x the median
+  /// of the last 100 steps' norms in the same phase are skipped (GradientSpikeGuard);
+  /// 0 takes every update.
+  double spike_factor = 0;
   double weight_decay = 1e-4;
   int log_every = 10;
   int checkpoint_every = 100;
@@ -64,7 +72,8 @@ struct TrainConfig {
 /// 90 minutes here); NotFound for other names.
 absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset);
 
-/// The learning rate of (0-based) `step`: `learning_rate` x 0.3 at 50, 70, 85 and 95% of
+/// The learning rate of (0-based) `step`: the phase's peak rate (`learning_rate`, or
+/// `whole_learning_rate` in the whole-model phase when set) x 0.3 at 50, 70, 85 and 95% of
 /// the phase (facing, keypoint, whole model) the step is in.
 double LearningRate(const TrainConfig& config, int64_t step);
 
@@ -73,10 +82,11 @@ double LearningRate(const TrainConfig& config, int64_t step);
 std::string PhaseCheckpointPath(const std::string& work_dir, int64_t step);
 
 /// Trains (resuming from work_dir/checkpoint.pt when it exists and matches the
-/// configuration in everything but the step budgets), then publishes a version
-/// (rank 0; other ranks return version 0 and an empty directory). `progress` gets one line
-/// per log step. log.csv has one row per log step; its grad_norm column is the gradient
-/// norm before clipping to 1.
+/// configuration in everything but the step budgets, learning rates and spike_factor),
+/// then publishes a version (rank 0; other ranks return version 0 and an empty directory).
+/// `progress` gets one line per log step and per skipped update. log.csv has one row per
+/// log step; its grad_norm column is the gradient norm before clipping to 1, its skipped
+/// column the number of updates skipped since the previous row.
 absl::StatusOr<PublishedModel> Train(const TrainConfig& config,
                                      const std::function<void(const std::string&)>& progress);
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numeric>
 #include <random>
 
 #include <ATen/ATen.h>
@@ -13,10 +14,13 @@
 #include <torch/nn.h>
 #include <torch/optim/sgd.h>
 
+#include "pipeline/codec/mesh_file.h"
 #include "pipeline/eval/evaluate.h"
 #include "pipeline/eval/oracle_transfer.h"
 #include "pipeline/kinematics/tensor_convert.h"
+#include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/geometry/pose_metrics.h"
+#include "pipeline/inference/transfer_with_network.h"
 #include "pipeline/inference/pose_transfer_runner.h"
 #include "pipeline/model/model_repository.h"
 #include "pipeline/model/pose_transfer_net.h"
@@ -28,11 +32,13 @@
 #include "pipeline/train/losses.h"
 #include "pipeline/train/trainer.h"
 #include "pipeline/train/training_set.h"
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "pipeline/common/file_io.h"
 #include "tests/testing/status_matchers.h"
+#include "tests/testing/test_meshes.h"
 
 namespace posetransfer::pipeline {
 namespace {
@@ -179,15 +185,70 @@ TEST(PoseTransferNet, FacingEstimateAveragesInterleavedSubsets) {
   PoseTransferNet net(Humanoid24Tree(), options);
   net->eval();
   torch::NoGradGuard no_grad;
+  const std::vector<int64_t> turns = {0, kFacingTurns / 2};
   const at::Tensor points = at::rand({2, 4 * 32 + 3, 3}) - 0.5;
   at::Tensor mean = at::zeros({2, kFacingBins});
   for (int64_t o = 0; o < 4; ++o) {
-    mean += net->FacingLogitsOverTurns(points.slice(1, o, points.size(1), 4).narrow(1, 0, 32)) / 4;
+    mean += net->FacingLogProbsOverTurns(points.slice(1, o, points.size(1), 4).narrow(1, 0, 32), turns) / 4;
   }
-  EXPECT_LT((net->FacingLogitsOverTurns(points) - mean).abs().max().item<double>(), 1e-4);
+  EXPECT_LT((net->FacingLogProbsOverTurns(points, turns) - mean).abs().max().item<double>(), 1e-4);
   // Too few points for two subsets: one, spread over all of them.
   const at::Tensor few = points.narrow(1, 0, 40);
-  EXPECT_LT((net->FacingLogitsOverTurns(few) - net->FacingLogitsOverTurns(EvenlySpaced(few, 32)))
+  EXPECT_LT((net->FacingLogProbsOverTurns(few, turns) -
+             net->FacingLogProbsOverTurns(EvenlySpaced(few, 32), turns))
+                .abs()
+                .max()
+                .item<double>(),
+            1e-5);
+}
+
+TEST(PoseTransferNet, FacingIsAmbiguousWhenFrontAndBackCompete) {
+  auto log_p = [](std::vector<double> p) {
+    return at::tensor(p, at::kDouble).view({1, kFacingBins}).clamp_min(1e-12).log();
+  };
+  std::vector<double> sure(kFacingBins, 0.001), split = sure, flat(kFacingBins, 1.0 / kFacingBins);
+  sure[3] = 0.7, sure[4] = 0.2, sure[11] = 0.02;  // 2.3% of the best's mass opposite it
+  split[3] = 0.6, split[11] = 0.3;                 // front and back
+  std::vector<double> shoulder = sure;
+  shoulder[3] = 0.4, shoulder[7] = 0.45;  // a right angle apart: not a front/back confusion
+  const at::Tensor ambiguous =
+      FacingIsAmbiguous(at::cat({log_p(sure), log_p(split), log_p(flat), log_p(shoulder)}));
+  EXPECT_EQ(ambiguous.sizes(), (at::IntArrayRef{4}));
+  EXPECT_FALSE(ambiguous[0].item<bool>());
+  EXPECT_TRUE(ambiguous[1].item<bool>());
+  EXPECT_TRUE(ambiguous[2].item<bool>());   // under kFacingMinConfidence
+  EXPECT_TRUE(ambiguous[3].item<bool>());   // the best bin's window holds only 0.45
+}
+
+// Meshes whose two-turn estimate is clear keep it; the ambiguous ones get the mean over
+// all kFacingTurns turns. The shipped humanoid is sure of the sample character's facing
+// and not of a sphere's.
+TEST(PoseTransferNet, FacingEnsembleTakesAllTurnsOnlyForAmbiguousMeshes) {
+  PT_ASSERT_OK_AND_ASSIGN(const LoadedModel model,
+                          LoadModelVersion(POSETRANSFER_SOURCE_DIR "/models/humanoid/1"));
+  PoseTransferNet net = model.net;
+  net->eval();
+  torch::NoGradGuard no_grad;
+  PT_ASSERT_OK_AND_ASSIGN(const AttributedMesh character,
+                          ReadMeshFile(POSETRANSFER_SOURCE_DIR "/samples/humanoid_src.obj"));
+  const Mesh sphere = testing::Icosphere(3);
+  std::vector<at::Tensor> samples;
+  for (const Mesh* mesh : {&character.mesh, &sphere}) {
+    PT_ASSERT_OK_AND_ASSIGN(const CanonicalFrame frame, FitCanonicalFrame(mesh->V, UpAxis::kPlusY));
+    samples.push_back(CanonicalInputs(net, *mesh, frame).samples);
+  }
+  const at::Tensor points = at::cat(samples, 0);  // (2, 1024, 3)
+  std::vector<int64_t> every(kFacingTurns);
+  std::iota(every.begin(), every.end(), 0);
+  const at::Tensor two = net->FacingLogProbsOverTurns(points, {0, kFacingTurns / 2});
+  const at::Tensor all = net->FacingLogProbsOverTurns(points, every);
+  const at::Tensor ambiguous = FacingIsAmbiguous(two);
+  EXPECT_FALSE(ambiguous[0].item<bool>());
+  EXPECT_TRUE(ambiguous[1].item<bool>());
+  const at::Tensor expected = at::where(ambiguous.unsqueeze(1), all, two);
+  EXPECT_LT((net->FacingLogitsOverTurns(points) - expected).abs().max().item<double>(), 1e-5);
+  // One mesh at a time gives the same.
+  EXPECT_LT((net->FacingLogitsOverTurns(points.narrow(0, 1, 1)) - all.narrow(0, 1, 1))
                 .abs()
                 .max()
                 .item<double>(),
@@ -412,6 +473,13 @@ TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
   EXPECT_EQ(TrainCommand(config),
             "posetransfer-train --preset default --data d --species quadruped --name q --seed 1 "
             "--facing_steps 3000 --surface_fraction 0 --cycle_weight 0");
+  // The configuration of a model trained before the whole-model phase had its own rate.
+  config.whole_learning_rate = 0;
+  config.spike_factor = 0;
+  EXPECT_EQ(TrainCommand(config),
+            "posetransfer-train --preset default --data d --species quadruped --name q --seed 1 "
+            "--facing_steps 3000 --whole_learning_rate 0 --spike_factor 0 --surface_fraction 0 "
+            "--cycle_weight 0");
 }
 
 TEST(Trainer, EachPhaseDecaysItsOwnLearningRate) {
@@ -434,6 +502,14 @@ TEST(Trainer, EachPhaseDecaysItsOwnLearningRate) {
   c.label_steps = 0;
   EXPECT_DOUBLE_EQ(LearningRate(c, 10), 1.0);
   EXPECT_DOUBLE_EQ(LearningRate(c, 60), 0.3);
+  // The whole-model phase's own peak rate leaves the other phases alone.
+  c.label_steps = 20;
+  c.whole_learning_rate = 0.01;
+  EXPECT_DOUBLE_EQ(LearningRate(c, 9), q);
+  EXPECT_DOUBLE_EQ(LearningRate(c, 10), 1.0);
+  EXPECT_DOUBLE_EQ(LearningRate(c, 29), q);
+  EXPECT_DOUBLE_EQ(LearningRate(c, 30), 0.01);
+  EXPECT_DOUBLE_EQ(LearningRate(c, 100), 0.01 * 0.09);
 }
 
 // The quick preset, shortened, end to end on a small generated data set: it trains,
@@ -498,13 +574,42 @@ TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
   ASSERT_TRUE(std::filesystem::exists(PhaseCheckpointPath(root + "/work", 20)));
   std::filesystem::copy_file(PhaseCheckpointPath(root + "/work", 20), root + "/work/checkpoint.pt",
                              std::filesystem::copy_options::overwrite_existing);
+  // Another learning rate and spike guard do not stop the resume. A guard that skips
+  // every update over the median skips some of the last 10 steps (the first 20 of a
+  // phase build its history), says so, and counts them in log.csv.
   config.steps = 30;
+  config.whole_learning_rate = 2e-4;
+  config.spike_factor = 1;
   lines.clear();
   PT_ASSERT_OK_AND_ASSIGN(const PublishedModel third,
                           Train(config, [&](const std::string& l) { lines.push_back(l); }));
   EXPECT_EQ(third.version, 3);
   EXPECT_THAT(lines, ::testing::Contains(::testing::HasSubstr("at step 20")));
   EXPECT_THAT(lines, ::testing::Contains(::testing::HasSubstr("step 50/50")));
+  EXPECT_THAT(lines, ::testing::Contains(::testing::HasSubstr("skipped the update")));
+  {
+    std::ifstream csv(root + "/work/log.csv");
+    std::string header, row;
+    std::getline(csv, header);
+    const std::vector<std::string> names = absl::StrSplit(header, ',');
+    const auto column = std::find(names.begin(), names.end(), "skipped");
+    ASSERT_NE(column, names.end()) << header;
+    int64_t skipped = 0;
+    while (std::getline(csv, row)) {
+      const std::vector<std::string> cells = absl::StrSplit(row, ',');
+      int64_t n = 0;
+      ASSERT_TRUE(absl::SimpleAtoi(cells[static_cast<size_t>(column - names.begin())], &n)) << row;
+      skipped += n;
+    }
+    EXPECT_GT(skipped, 0);
+    EXPECT_LE(skipped, 10);
+  }
+  PT_ASSERT_OK_AND_ASSIGN(const LoadedModel third_model, LoadModelVersion(third.directory));
+  EXPECT_DOUBLE_EQ(nlohmann::json::parse(third_model.manifest_json)
+                       .at("training")
+                       .at("whole_learning_rate")
+                       .get<double>(),
+                   2e-4);
   PT_ASSERT_OK_AND_ASSIGN(auto runner, PoseTransferRunner::Load(second.directory, {.threads = 1}));
   const synth::Character a = synth::BuildCharacter(Humanoid24Tree(), "a", 5);
   PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r, runner->Transfer(a.train.mesh, a.test.mesh, {}));
