@@ -1,8 +1,8 @@
 // Skips optimizer updates whose gradient norm is far above the recent ones. With Adam, one
-// batch whose gradient is many times the usual (a near-degenerate skeleton in a generated
-// shape, say) moves parameters far even after clipping, because Adam divides by the small
-// running second moment; a run can diverge from that one step. Skipping the step costs one
-// batch.
+// batch whose gradient is many times the usual moves parameters far even after clipping
+// (Adam divides by the running second moment, which the usual batches keep small);
+// skipping that step costs one batch. It does not stop a run that drifts off over many
+// ordinary-looking steps: that needs a lower learning rate.
 #ifndef POSETRANSFER_PIPELINE_TRAIN_GRADIENT_SPIKE_GUARD_H_
 #define POSETRANSFER_PIPELINE_TRAIN_GRADIENT_SPIKE_GUARD_H_
 

@@ -115,8 +115,8 @@ absl::Status TrainConfig::Validate() const {
     return absl::InvalidArgumentError("species must be humanoid or quadruped");
   }
   if (steps < 1 || facing_steps < 0 || label_steps < 0 || batch < 1 || points < 16 ||
-      learning_rate <= 0 || !(whole_learning_rate >= 0) || !(spike_factor >= 0) || log_every < 1 || checkpoint_every < 1 || validate_every < 1 ||
-      validation_pairs < 0) {
+      learning_rate <= 0 || !(whole_learning_rate >= 0) || !(spike_factor >= 0) ||
+      log_every < 1 || checkpoint_every < 1 || validate_every < 1 || validation_pairs < 0) {
     return absl::InvalidArgumentError(
         "steps, batch, points (>= 16), learning_rate and the intervals must be positive; "
         "whole_learning_rate and spike_factor must not be negative");
@@ -200,7 +200,7 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
     c.facing_steps = 12000;
     c.label_steps = 1500;
     c.steps = 600;
-    c.whole_learning_rate = 1e-4;
+    c.whole_learning_rate = 3e-4;
     c.batch = 4;
     c.points = 1024;
     c.min_points = 384;
