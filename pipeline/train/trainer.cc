@@ -19,6 +19,7 @@
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/common/cpu_count.h"
 #include "pipeline/common/file_io.h"
+#include "pipeline/common/gradient_spike_guard.h"
 #include "pipeline/common/status_macros.h"
 #include "pipeline/data/mesh_record.h"
 #include "pipeline/eval/pair_list.h"
@@ -28,7 +29,6 @@
 #include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/render/plot.h"
 #include "pipeline/skeleton/standard_trees.h"
-#include "pipeline/train/gradient_spike_guard.h"
 
 namespace posetransfer::pipeline {
 namespace {

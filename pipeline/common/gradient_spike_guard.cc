@@ -1,4 +1,4 @@
-#include "pipeline/train/gradient_spike_guard.h"
+#include "pipeline/common/gradient_spike_guard.h"
 
 #include <algorithm>
 #include <cmath>

@@ -3,8 +3,8 @@
 // (Adam divides by the running second moment, which the usual batches keep small);
 // skipping that step costs one batch. It does not stop a run that drifts off over many
 // ordinary-looking steps: that needs a lower learning rate.
-#ifndef POSETRANSFER_PIPELINE_TRAIN_GRADIENT_SPIKE_GUARD_H_
-#define POSETRANSFER_PIPELINE_TRAIN_GRADIENT_SPIKE_GUARD_H_
+#ifndef POSETRANSFER_PIPELINE_COMMON_GRADIENT_SPIKE_GUARD_H_
+#define POSETRANSFER_PIPELINE_COMMON_GRADIENT_SPIKE_GUARD_H_
 
 #include <cstddef>
 #include <deque>
@@ -41,4 +41,4 @@ class GradientSpikeGuard {
 
 }  // namespace posetransfer::pipeline
 
-#endif  // POSETRANSFER_PIPELINE_TRAIN_GRADIENT_SPIKE_GUARD_H_
+#endif  // POSETRANSFER_PIPELINE_COMMON_GRADIENT_SPIKE_GUARD_H_
