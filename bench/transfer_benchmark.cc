@@ -5,14 +5,12 @@
 // Reads models/humanoid/1 and samples/ relative to the project root (compiled in).
 #include <benchmark/benchmark.h>
 
-#include <array>
-#include <cmath>
 #include <cstdio>
 #include <memory>
-#include <vector>
 
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/inference/pose_transfer_runner.h"
+#include "tests/testing/test_meshes.h"
 
 namespace posetransfer::pipeline {
 namespace {
@@ -21,36 +19,6 @@ struct Fixture {
   std::unique_ptr<PoseTransferRunner> runner;
   Mesh source, target, sphere;
 };
-
-// A unit latitude-longitude sphere (rings x segments quads between the poles), +Y up.
-Mesh Sphere(int rings, int segments) {
-  Mesh m;
-  m.V.resize(2 + (rings - 1) * segments, 3);
-  m.V.row(0) << 0, 1, 0;
-  m.V.row(m.V.rows() - 1) << 0, -1, 0;
-  for (int r = 1; r < rings; ++r) {
-    for (int s = 0; s < segments; ++s) {
-      const double theta = M_PI * r / rings, phi = 2 * M_PI * s / segments;
-      m.V.row(1 + (r - 1) * segments + s) << std::sin(theta) * std::cos(phi), std::cos(theta),
-          std::sin(theta) * std::sin(phi);
-    }
-  }
-  auto at = [&](int r, int s) { return 1 + (r - 1) * segments + (s % segments); };
-  std::vector<std::array<int32_t, 3>> faces;
-  for (int s = 0; s < segments; ++s) {
-    faces.push_back({0, at(1, s + 1), at(1, s)});
-    faces.push_back({static_cast<int32_t>(m.V.rows() - 1), at(rings - 1, s), at(rings - 1, s + 1)});
-    for (int r = 1; r + 1 < rings; ++r) {
-      faces.push_back({at(r, s), at(r, s + 1), at(r + 1, s)});
-      faces.push_back({at(r, s + 1), at(r + 1, s + 1), at(r + 1, s)});
-    }
-  }
-  m.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
-  for (size_t i = 0; i < faces.size(); ++i) {
-    m.F.row(static_cast<Eigen::Index>(i)) << faces[i][0], faces[i][1], faces[i][2];
-  }
-  return m;
-}
 
 const Fixture* Load() {
   static const Fixture* fixture = [] {
@@ -67,7 +35,7 @@ const Fixture* Load() {
     f->runner = *std::move(runner);
     f->source = s->mesh;
     f->target = t->mesh;
-    f->sphere = Sphere(60, 112);  // 6,610 vertices, like the sample
+    f->sphere = testing::Icosphere(5);  // 10,242 vertices
     (void)f->runner->Transfer(f->source, f->target, {});  // LibTorch's first-call set-up
     return f;
   }();

@@ -11,6 +11,11 @@
 namespace posetransfer::pipeline {
 namespace {
 
+// Yaw bins c - 1, c, c + 1 (wrapping) of bins c (B, 1). (B, 3).
+at::Tensor BinAndNeighbours(const at::Tensor& c) {
+  return at::cat({(c - 1).remainder(kFacingBins), c, (c + 1).remainder(kFacingBins)}, 1);
+}
+
 // Per-point (or per-row) MLP: Linear + GELU between layers, none after the last.
 torch::nn::Sequential Mlp(const std::vector<int64_t>& widths) {
   torch::nn::Sequential seq;
@@ -220,12 +225,8 @@ at::Tensor PoseTransferNetImpl::FacingLogProbsOverTurns(const at::Tensor& points
 
 at::Tensor FacingIsAmbiguous(const at::Tensor& log_p) {
   const at::Tensor p = at::softmax(log_p, -1);
-  // Probability within one bin of bin c (B, 1): columns c - 1, c, c + 1, wrapping.
-  auto near = [&](const at::Tensor& c) {
-    const at::Tensor window =
-        at::cat({(c - 1).remainder(kFacingBins), c, (c + 1).remainder(kFacingBins)}, 1);
-    return p.gather(1, window).sum(1);
-  };
+  // Probability within one bin of bins c (B, 1).
+  auto near = [&](const at::Tensor& c) { return p.gather(1, BinAndNeighbours(c)).sum(1); };
   const at::Tensor best = p.argmax(-1, true);
   const at::Tensor at_best = near(best);
   const at::Tensor opposite = near((best + kFacingBins / 2).remainder(kFacingBins));
@@ -267,8 +268,7 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
     const at::Tensor centres =
         (at::arange(kFacingBins, points.options()) + 0.5) * (2 * M_PI / kFacingBins) - M_PI;
     const at::Tensor best = m.facing_logits.argmax(-1, true);  // (B, 1)
-    const at::Tensor window = at::cat({(best - 1).remainder(kFacingBins), best,
-                                       (best + 1).remainder(kFacingBins)}, 1);  // (B, 3)
+    const at::Tensor window = BinAndNeighbours(best);  // (B, 3)
     const at::Tensor p = at::softmax(m.facing_logits, -1).gather(1, window);
     const at::Tensor a = centres.index_select(0, window.flatten()).view(window.sizes());
     m.facing = at::stack({(p * a.cos()).sum(-1), (p * a.sin()).sum(-1)}, -1);
