@@ -138,15 +138,14 @@ int main(int argc, char** argv) {
   if (absl::GetFlag(FLAGS_facing_neighbours) > 0) {
     config->net.facing_neighbours = absl::GetFlag(FLAGS_facing_neighbours);
   }
-  if (absl::GetFlag(FLAGS_learning_rate) > 0) config->learning_rate = absl::GetFlag(FLAGS_learning_rate);
-  if (absl::GetFlag(FLAGS_whole_learning_rate) >= 0) {
-    config->whole_learning_rate = absl::GetFlag(FLAGS_whole_learning_rate);
-  }
-  if (absl::GetFlag(FLAGS_spike_factor) >= 0) config->spike_factor = absl::GetFlag(FLAGS_spike_factor);
-  for (auto [flag, weight] : {std::pair{&FLAGS_skin_weight, &config->loss.skin},
-                              {&FLAGS_cycle_weight, &config->loss.cycle},
-                              {&FLAGS_self_weight, &config->loss.self}}) {
-    if (absl::GetFlag(*flag) >= 0) *weight = absl::GetFlag(*flag);
+  // Unset (-1) leaves the preset's value; bad ones are refused by Validate.
+  for (auto [flag, value] : {std::pair{&FLAGS_skin_weight, &config->loss.skin},
+                             {&FLAGS_cycle_weight, &config->loss.cycle},
+                             {&FLAGS_self_weight, &config->loss.self},
+                             {&FLAGS_learning_rate, &config->learning_rate},
+                             {&FLAGS_whole_learning_rate, &config->whole_learning_rate},
+                             {&FLAGS_spike_factor, &config->spike_factor}}) {
+    if (absl::GetFlag(*flag) >= 0) *value = absl::GetFlag(*flag);
   }
   config->distributed.world_size = absl::GetFlag(FLAGS_world_size);
   config->distributed.rank = absl::GetFlag(FLAGS_rank);

@@ -195,32 +195,39 @@ at::Tensor PoseTransferNetImpl::FacingLogits(const at::Tensor& points) {
 at::Tensor PoseTransferNetImpl::FacingLogProbsOverTurns(const at::Tensor& points,
                                                        const std::vector<int64_t>& turn_indices) {
   const int64_t b = points.size(0), n = points.size(1), m = options_.facing_points;
-  const int64_t count = static_cast<int64_t>(turn_indices.size());
   // Interleaved subsets: points o, o + stride, ... (each spread like the whole).
   const int64_t stride = std::max<int64_t>(1, n / m);
   const int64_t subsets = std::min(stride, kFacingSubsets);
-  std::vector<at::Tensor> turns, parts;
-  for (int64_t t : turn_indices) {
-    const double angle = t * (2 * M_PI / kFacingTurns);
-    const at::Tensor cs = at::tensor({std::cos(angle), std::sin(angle)}, points.options()).view({1, 2});
-    // Rows p R^T turn the points, and their facing, by `angle`.
-    turns.push_back(YawRotation(cs).transpose(-1, -2));
-  }
+  std::vector<at::Tensor> parts;
   for (int64_t o = 0; o < subsets; ++o) {
     parts.push_back(subsets == 1 ? points : points.slice(1, o, n, stride).narrow(1, 0, m));
   }
-  // (T, S, B, m, 3): every subset in every turn, one batch for the network.
-  const at::Tensor turned =
-      at::matmul(at::stack(parts).unsqueeze(0), at::cat(turns, 0).view({count, 1, 1, 3, 3}));
-  const at::Tensor log_p = at::log_softmax(FacingLogits(turned.flatten(0, 2)), -1)
-                               .view({count, subsets, b, kFacingBins})
-                               .mean(1);
-  // Turn t moves bin i to bin i + shift: its score for bin i sits at i + shift.
+  const at::Tensor stacked = at::stack(parts).unsqueeze(0);  // (1, S, B, m, 3)
   at::Tensor sum = at::zeros({b, kFacingBins}, points.options());
-  for (int64_t i = 0; i < count; ++i) {
-    sum = sum + at::roll(log_p[i], -turn_indices[static_cast<size_t>(i)] * (kFacingBins / kFacingTurns), -1);
+  // Two turns per batch: the network's cost grows faster than its batch beyond that.
+  constexpr size_t kTurnsPerBatch = 2;
+  for (size_t first = 0; first < turn_indices.size(); first += kTurnsPerBatch) {
+    const size_t last = std::min(first + kTurnsPerBatch, turn_indices.size());
+    std::vector<at::Tensor> turns;
+    for (size_t i = first; i < last; ++i) {
+      const double angle = turn_indices[i] * (2 * M_PI / kFacingTurns);
+      const at::Tensor cs = at::tensor({std::cos(angle), std::sin(angle)}, points.options()).view({1, 2});
+      // Rows p R^T turn the points, and their facing, by `angle`.
+      turns.push_back(YawRotation(cs).transpose(-1, -2));
+    }
+    const int64_t count = static_cast<int64_t>(turns.size());
+    // (T, S, B, m, 3): every subset in each of these turns, one batch for the network.
+    const at::Tensor turned = at::matmul(stacked, at::cat(turns, 0).view({count, 1, 1, 3, 3}));
+    const at::Tensor log_p = at::log_softmax(FacingLogits(turned.flatten(0, 2)), -1)
+                                 .view({count, subsets, b, kFacingBins})
+                                 .mean(1);
+    // Turn t moves bin i to bin i + shift: its score for bin i sits at i + shift.
+    for (size_t i = first; i < last; ++i) {
+      sum = sum + at::roll(log_p[static_cast<int64_t>(i - first)],
+                           -turn_indices[i] * (kFacingBins / kFacingTurns), -1);
+    }
   }
-  return sum / static_cast<double>(count);
+  return sum / static_cast<double>(turn_indices.size());
 }
 
 at::Tensor FacingIsAmbiguous(const at::Tensor& log_p) {
@@ -243,15 +250,10 @@ at::Tensor PoseTransferNetImpl::FacingLogitsOverTurns(const at::Tensor& points) 
   for (int64_t t = 1; t < kFacingTurns; ++t) {
     if (t != kFacingTurns / 2) others.push_back(t);
   }
-  const at::Tensor ambiguous_points = points.index_select(0, rows);
-  at::Tensor all = two.index_select(0, rows) * 2;
-  // Two turns per batch: the network's cost grows faster than its batch beyond that.
-  for (size_t i = 0; i < others.size(); i += 2) {
-    const std::vector<int64_t> pair(others.begin() + static_cast<std::ptrdiff_t>(i),
-                                    others.begin() + static_cast<std::ptrdiff_t>(std::min(i + 2, others.size())));
-    all = all + FacingLogProbsOverTurns(ambiguous_points, pair) * static_cast<double>(pair.size());
-  }
-  all = all / kFacingTurns;
+  const double n = static_cast<double>(others.size());
+  const at::Tensor all =
+      (two.index_select(0, rows) * 2 + FacingLogProbsOverTurns(points.index_select(0, rows), others) * n) /
+      kFacingTurns;
   return two.index_copy(0, rows, all);
 }
 
