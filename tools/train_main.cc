@@ -40,6 +40,12 @@ ABSL_FLAG(int, facing_neighbours, 0,
 ABSL_FLAG(int, surface_samples, -1,
           "Override the surface points the facing network and detector read of a client's mesh "
           "(0 = its vertices).");
+ABSL_FLAG(int, keypoint_refinement, -1,
+          "1 = a second keypoint-detector stage that corrects the first's keypoints, 0 = none "
+          "(-1 = the preset's).");
+ABSL_FLAG(std::string, init_from, "",
+          "Start from the parameters of this published model version (ROOT/NAME/VERSION); "
+          "parameters it lacks, e.g. a new stage's, start fresh.");
 ABSL_FLAG(double, max_tilt, -1,
           "Tilt each training mesh about a random horizontal axis by up to this many degrees "
           "(bodies lying, swimming, crawling); 0 = upright.");
@@ -134,6 +140,10 @@ int main(int argc, char** argv) {
   if (absl::GetFlag(FLAGS_surface_fraction) >= 0) {
     config->augment.surface_fraction = absl::GetFlag(FLAGS_surface_fraction);
   }
+  if (absl::GetFlag(FLAGS_keypoint_refinement) >= 0) {
+    config->net.keypoint_refinement = absl::GetFlag(FLAGS_keypoint_refinement) > 0;
+  }
+  config->init_from = absl::GetFlag(FLAGS_init_from);
   if (absl::GetFlag(FLAGS_max_tilt) >= 0) config->augment.max_tilt_degrees = absl::GetFlag(FLAGS_max_tilt);
   if (absl::GetFlag(FLAGS_facing_neighbours) > 0) {
     config->net.facing_neighbours = absl::GetFlag(FLAGS_facing_neighbours);

@@ -170,6 +170,10 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
     keypoint_edges_ = register_module("keypoint_edges", Mlp({6, l, l}));
     keypoint_encoder_ = register_module("keypoint_encoder", Mlp({3 + l, 2 * l, g}));
   }
+  if (options.keypoint_refinement) {
+    keypoint_refine_head_ =
+        register_module("keypoint_refine_head", Mlp({l + 3 * k + g, h, h, 4 * k}));
+  }
   local_ = register_module("local_encoder", Mlp({3, l, l}));
   // Not "global": module names become identifiers in the saved TorchScript archive.
   global_ = register_module("global_encoder", Mlp({l, 2 * l, g}));
@@ -177,11 +181,15 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
   twist_head_ = register_module("twist_head", Mlp({g + 3 * k, h, h, 2 * k}));
   skin_head_ = register_module("skin_head", Mlp({l + g + k, h, h, k}));
   refine_head_ = register_module("refine_head", Mlp({6 + l + g + g, h, h, 3}));
-  // Start the refiner at zero offsets: training begins from plain LBS.
-  auto last = refine_head_->ptr<torch::nn::LinearImpl>(refine_head_->size() - 1);
+  // Start the refiners at zero offsets: training begins from plain LBS and from the
+  // first stage's keypoints.
   torch::NoGradGuard no_grad;
-  last->weight.zero_();
-  last->bias.zero_();
+  for (torch::nn::Sequential* head : {&refine_head_, &keypoint_refine_head_}) {
+    if (!*head) continue;
+    auto last = (*head)->ptr<torch::nn::LinearImpl>((*head)->size() - 1);
+    last->weight.zero_();
+    last->bias.zero_();
+  }
 }
 
 at::Tensor PoseTransferNetImpl::FacingLogits(const at::Tensor& points) {
@@ -292,8 +300,22 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   // Each keypoint is a soft-argmax over the points, each point voting with an offset.
   const at::Tensor vote = at::softmax(head.select(-1, 0), /*dim=*/1);          // (B, N, K)
   const at::Tensor position = in.points.unsqueeze(2) + head.narrow(-1, 1, 3) * 0.1;  // (B, N, K, 3)
+  at::Tensor keypoints = (vote.unsqueeze(-1) * position).sum(1);  // (B, K, 3), facing +Z
   // Back to the input's orientation: rows k R^T.
-  m.keypoints = at::matmul((vote.unsqueeze(-1) * position).sum(1), R.transpose(-1, -2));
+  const at::Tensor to_input = R.transpose(-1, -2);
+  if (keypoint_refine_head_) {
+    m.coarse_keypoints = at::matmul(keypoints, to_input);
+    // Each point's offsets to the first stage's keypoints (B, N, 3 K), x 10 and clamped
+    // to +-2: precise near the point, a direction beyond 0.2 (canonical units).
+    const at::Tensor relation =
+        ((keypoints.detach().unsqueeze(1) - in.points.unsqueeze(2)) * 10.0).clamp(-2.0, 2.0).flatten(2);
+    const at::Tensor second =
+        ForwardWithMeshFeatures(keypoint_refine_head_, {in.features, relation, in.global})
+            .view({b, n, k, 4});
+    const at::Tensor weight = at::softmax(second.select(-1, 0), /*dim=*/1);  // (B, N, K)
+    keypoints = keypoints + (weight.unsqueeze(-1) * second.narrow(-1, 1, 3)).sum(1) * 0.1;
+  }
+  m.keypoints = at::matmul(keypoints, to_input);
   const at::Tensor relative = (m.keypoints - m.keypoints.select(1, 0).unsqueeze(1)).flatten(1);
   m.twist = twist_head_->forward(at::cat({in.global, relative}, -1)).view({b, k, 2});
   return m;

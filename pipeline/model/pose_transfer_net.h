@@ -34,6 +34,10 @@ struct PoseTransferNetOptions {
   /// and the keypoint detector read instead of its vertices, whose density varies from
   /// mesh to mesh; 0 = the vertices (models made before this option).
   int surface_samples = 1024;
+  /// A second detector stage: every point, given its offsets to the first stage's
+  /// keypoints, votes a correction of each (a cascade; its last layer starts at zero, so
+  /// it starts as the identity). false = one stage (models made before this option).
+  bool keypoint_refinement = false;
 
   /// InvalidArgument naming the first bad value.
   absl::Status Validate() const;
@@ -45,6 +49,8 @@ struct MeshAnalysis {
   at::Tensor local;      // (B, N, local_width) per-point features
   at::Tensor global;     // (B, global_width)
   at::Tensor keypoints;  // (B, K, 3) the tree's joints
+  at::Tensor coarse_keypoints;  // (B, K, 3) the first stage's, where keypoint_refinement
+                                // (else undefined)
   at::Tensor twist;      // (B, K, 2) (cos, sin) of each joint's twist from the reference
   at::Tensor facing;         // (B, 2) predicted (cos, sin) of the facing yaw about +Y
   at::Tensor facing_logits;  // (B, kFacingBins) scores of yaw bins (bin b centred at
@@ -131,7 +137,8 @@ class PoseTransferNetImpl : public torch::nn::Module {
   KeypointInputs KeypointFeatures(const at::Tensor& aligned, const MeshAnalysis& shared);
 
   torch::nn::Sequential facing_edges_{nullptr}, facing_encoder_{nullptr}, facing_head_{nullptr};
-  torch::nn::Sequential keypoint_edges_{nullptr}, keypoint_encoder_{nullptr};
+  torch::nn::Sequential keypoint_edges_{nullptr}, keypoint_encoder_{nullptr},
+      keypoint_refine_head_{nullptr};
   torch::nn::Sequential local_{nullptr}, global_{nullptr}, keypoint_head_{nullptr},
       twist_head_{nullptr}, skin_head_{nullptr}, refine_head_{nullptr};
 };

@@ -46,7 +46,7 @@ StepLosses ComputeFacingLosses(PoseTransferNet& net, const TrainingBatch& batch)
                                                  FacingBin(FacingFromJoints(net->tree(), batch.keypoints[r]))) /
                               4;
   }
-  l.keypoint = l.skin = l.cycle = l.self = l.edge = at::zeros_like(l.facing);
+  l.keypoint = l.coarse_keypoint = l.skin = l.cycle = l.self = l.edge = at::zeros_like(l.facing);
   l.total = l.facing;
   return l;
 }
@@ -62,6 +62,10 @@ void AnalyzeLabelled(PoseTransferNet& net, const TrainingBatch& batch, const Los
   const KinematicTree& tree = net->tree();
   l.facing = at::zeros({}, batch.points[0].options());
   l.keypoint = at::zeros_like(l.facing);
+  l.coarse_keypoint = at::zeros_like(l.facing);
+  auto error = [&](const at::Tensor& keypoints, int role) {
+    return (keypoints - batch.keypoints[role]).square().sum(-1).mean() / 4;
+  };
   for (int r = 0; r < 4; ++r) {
     const at::Tensor label = FacingFromJoints(tree, batch.keypoints[r]);
     const at::Tensor jitter = batch.facing_noise[r] * weights.facing_jitter;
@@ -72,7 +76,10 @@ void AnalyzeLabelled(PoseTransferNet& net, const TrainingBatch& batch, const Los
     // Only the sources A and D are skinned and refined: B and C need no point encoding.
     analysis[r] = net->Analyze(batch.points[r], jittered, /*encode_points=*/r == 0 || r == 3);
     l.facing = l.facing + at::cross_entropy_loss(analysis[r].facing_logits, FacingBin(label)) / 4;
-    l.keypoint = l.keypoint + (analysis[r].keypoints - batch.keypoints[r]).square().sum(-1).mean() / 4;
+    l.keypoint = l.keypoint + error(analysis[r].keypoints, r);
+    if (analysis[r].coarse_keypoints.defined()) {
+      l.coarse_keypoint = l.coarse_keypoint + error(analysis[r].coarse_keypoints, r);
+    }
   }
   auto skin_error = [&](int role, at::Tensor& skin) {
     skin = net->Skin(analysis[role]);
@@ -93,7 +100,8 @@ StepLosses ComputeLabelLosses(PoseTransferNet& net, const TrainingBatch& batch,
   at::Tensor skin_a, skin_d;
   StepLosses l;
   AnalyzeLabelled(net, batch, weights, analysis, skin_a, skin_d, l);
-  l.total = weights.keypoint * l.keypoint + weights.skin * l.skin + weights.facing * l.facing;
+  l.total = weights.keypoint * (l.keypoint + l.coarse_keypoint) + weights.skin * l.skin +
+            weights.facing * l.facing;
   return l;
 }
 
@@ -130,7 +138,8 @@ StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
             (EdgeLengths(self.refined, knn_a) - rest_a).square().mean() +
             (EdgeLengths(cycle.refined, knn_d) - rest_d).square().mean()) /
            3;
-  l.total = weights.keypoint * l.keypoint + weights.skin * l.skin + weights.cycle * l.cycle +
+  l.total = weights.keypoint * (l.keypoint + l.coarse_keypoint) + weights.skin * l.skin +
+            weights.cycle * l.cycle +
             weights.self * l.self + weights.edge * l.edge + weights.facing * l.facing;
   return l;
 }

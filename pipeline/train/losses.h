@@ -27,6 +27,9 @@ struct LossWeights {
 
 struct StepLosses {
   at::Tensor total, keypoint, skin, cycle, self, edge, facing;
+  /// The first detector stage's keypoint error, where the net refines its keypoints (else
+  /// zero); it joins `keypoint` in `total` with the same weight (deep supervision).
+  at::Tensor coarse_keypoint;
 };
 
 /// GMM pseudo skinning labels (B, N, K) for points (B, N, 3) and labelled joints

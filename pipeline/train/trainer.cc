@@ -15,6 +15,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/common/cpu_count.h"
@@ -178,6 +179,8 @@ std::string TrainConfig::ToJson() const {
                         {"surface_fraction", augment.surface_fraction}}}};
   // Only when set: configurations (and checkpoints) made before the option stay equal.
   if (augment.max_tilt_degrees > 0) j["augment"]["max_tilt_degrees"] = augment.max_tilt_degrees;
+  if (net.keypoint_refinement) j["network"]["keypoint_refinement"] = true;
+  if (!init_from.empty()) j["init_from"] = init_from;
   return j.dump();
 }
 
@@ -255,12 +258,41 @@ std::string TrainCommand(const TrainConfig& config) {
   add("facing_points", config.net.facing_points, preset->net.facing_points);
   add("facing_neighbours", config.net.facing_neighbours, preset->net.facing_neighbours);
   add("surface_samples", config.net.surface_samples, preset->net.surface_samples);
+  add("keypoint_refinement", config.net.keypoint_refinement, preset->net.keypoint_refinement);
+  if (!config.init_from.empty()) absl::StrAppend(&command, " --init_from ", config.init_from);
   add("surface_fraction", config.augment.surface_fraction, preset->augment.surface_fraction);
   add("max_tilt", config.augment.max_tilt_degrees, preset->augment.max_tilt_degrees);
   add("skin_weight", config.loss.skin, preset->loss.skin);
   add("cycle_weight", config.loss.cycle, preset->loss.cycle);
   add("self_weight", config.loss.self, preset->loss.self);
   return command;
+}
+
+absl::StatusOr<std::string> CopyParametersFrom(PoseTransferNet& net, const std::string& directory) {
+  PT_ASSIGN_OR_RETURN(const LoadedModel from, LoadModelVersion(directory));
+  if (from.tree != net->tree().name()) {
+    return absl::InvalidArgumentError(absl::StrCat(directory, " is a ", from.tree,
+                                                   " model; this run trains ", net->tree().name()));
+  }
+  const torch::OrderedDict<std::string, at::Tensor> source = from.net->named_parameters();
+  int copied = 0;
+  std::vector<std::string> fresh;
+  torch::NoGradGuard no_grad;
+  for (auto& p : net->named_parameters()) {
+    const at::Tensor* s = source.find(p.key());
+    if (s == nullptr) {
+      fresh.push_back(p.key());
+      continue;
+    }
+    if (!s->sizes().equals(p.value().sizes())) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          directory, ": ", p.key(), " has another shape there (its network widths differ)"));
+    }
+    p.value().copy_(*s);
+    ++copied;
+  }
+  return absl::StrFormat("initialised %d of %d parameters from %s%s", copied, copied + fresh.size(),
+                         directory, fresh.empty() ? "" : "; new: " + absl::StrJoin(fresh, ", "));
 }
 
 absl::StatusOr<FacingValidation> ValidateFacing(PoseTransferNet& net, const std::string& root,
@@ -390,6 +422,14 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
       step = 0;
     }
   }
+  if (step == 0 && !config.init_from.empty()) {
+    absl::StatusOr<std::string> copied = CopyParametersFrom(net, config.init_from);
+    if (!copied.ok()) {
+      return absl::Status(copied.status().code(),
+                          absl::StrCat("--init_from: ", copied.status().message()));
+    }
+    say(*copied);
+  }
   auto save_checkpoint = [&]() -> absl::Status {
     if (!lead) return absl::OkStatus();
     try {
@@ -414,7 +454,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   const std::string csv_path = config.work_dir + "/log.csv";
   std::ofstream csv;
   if (lead) csv.open(csv_path, step == 0 ? std::ios::trunc : std::ios::app);
-  if (lead && step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,grad_norm,skipped,lr,steps_per_s,val_pmd\n";
+  if (lead && step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,coarse_keypoint,grad_norm,skipped,lr,steps_per_s,val_pmd\n";
   const std::string list = config.species;
   double last_val = -1;
   auto start = std::chrono::steady_clock::now();
@@ -472,10 +512,10 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
       const double eta = (total_steps - step) / std::max(rate, 1e-9);
       const double values[] = {l.total.item<double>(), l.keypoint.item<double>(), l.skin.item<double>(),
                                l.cycle.item<double>(), l.self.item<double>(), l.edge.item<double>(),
-                               l.facing.item<double>()};
-      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%d,%.3g,%.3f,%s\n", step,
+                               l.facing.item<double>(), l.coarse_keypoint.item<double>()};
+      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%d,%.3g,%.3f,%s\n", step,
                              values[0], values[1], values[2], values[3], values[4], values[5],
-                             values[6], grad_norm, skipped, lr, rate,
+                             values[6], values[7], grad_norm, skipped, lr, rate,
                              last_val >= 0 ? absl::StrFormat("%.3f", last_val) : "")
           << std::flush;
       skipped = 0;

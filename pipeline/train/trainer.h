@@ -55,6 +55,11 @@ struct TrainConfig {
   uint64_t seed = 1;
   int threads = 0;
   PoseTransferNetOptions net;
+  /// A published model version (ROOT/NAME/VERSION) whose parameters start a fresh run:
+  /// every parameter of the same name is copied (their shapes must agree); the others,
+  /// e.g. those of a new refinement stage, keep their initialisation. Empty = all
+  /// initialised. A resumed run ignores it (its checkpoint already holds the weights).
+  std::string init_from;
   LossWeights loss;
   AugmentOptions augment;
   /// Data-parallel ranks (not part of the model's configuration: W ranks train the same
@@ -93,6 +98,12 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& config,
 /// The posetransfer-train command line that reproduces `config`: preset, data, species,
 /// name and seed, plus every flag-settable value that differs from the preset.
 std::string TrainCommand(const TrainConfig& config);
+
+/// Copies into `net` every parameter of the published model version at `directory` that
+/// has the same name (TrainConfig::init_from) and returns a line saying how many it copied
+/// and which parameters are new. InvalidArgument where the trees or a parameter's shape
+/// differ; LoadModelVersion's errors where the version cannot be read.
+absl::StatusOr<std::string> CopyParametersFrom(PoseTransferNet& net, const std::string& directory);
 
 /// How well `net` estimates the facing of held-out meshes: the sources and targets of
 /// the first `count` pairs of ROOT/test/LIST.json, canonicalised as a client's mesh

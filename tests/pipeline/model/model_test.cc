@@ -124,14 +124,17 @@ TEST(Losses, GradientsReachEveryNetwork) {
   const TrainingSet set = SmallTrainingSet();
   std::mt19937_64 rng(1);
   const TrainingBatch batch = SampleBatch(set, 2, 128, {}, rng);
-  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+  PoseTransferNetOptions options{16, 32, 32};
+  options.keypoint_refinement = true;
+  PoseTransferNet net(Humanoid24Tree(), options);
   torch::optim::SGD sgd(net->parameters(), 0.01);
-  // The refiner's last layer starts at zero, so its inner layers see gradient from the
+  // The refiners' last layers start at zero, so their inner layers see gradient from the
   // second step on: take one step first.
   for (int step = 0; step < 2; ++step) {
     sgd.zero_grad();
     const StepLosses l = ComputeLosses(net, batch, {});
     ASSERT_TRUE(std::isfinite(l.total.item<double>()));
+    EXPECT_GT(l.coarse_keypoint.item<double>(), 0.0);
     l.total.backward();
     if (step == 0) sgd.step();
   }
@@ -143,6 +146,33 @@ TEST(Losses, GradientsReachEveryNetwork) {
     }
     EXPECT_GT(norm, 0.0) << named.key();
   }
+}
+
+// The second detector stage starts as the identity on the first stage's keypoints and
+// learns a correction of them; without the option there is one stage.
+TEST(PoseTransferNet, KeypointRefinementStartsAsTheIdentity) {
+  const at::Tensor points = at::rand({2, 200, 3}) - 0.5;
+  const at::Tensor facing = at::tensor({1.0f, 0.0f, 0.6f, 0.8f}).view({2, 2});
+  PoseTransferNet plain(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+  EXPECT_FALSE(plain->Analyze(points, facing).coarse_keypoints.defined());
+
+  PoseTransferNetOptions options{16, 32, 32};
+  options.keypoint_refinement = true;
+  PoseTransferNet net(Humanoid24Tree(), options);
+  const MeshAnalysis before = net->Analyze(points, facing);
+  ASSERT_TRUE(before.coarse_keypoints.defined());
+  ASSERT_EQ(before.keypoints.sizes(), before.coarse_keypoints.sizes());
+  EXPECT_LT((before.keypoints - before.coarse_keypoints).abs().max().item<double>(), 1e-6);
+  // A few steps on the final keypoints against a target move them off the first stage's.
+  torch::optim::SGD sgd(net->parameters(), 0.05);
+  const at::Tensor target = before.keypoints.detach() + 0.05;
+  for (int step = 0; step < 3; ++step) {
+    sgd.zero_grad();
+    (net->Analyze(points, facing).keypoints - target).square().sum().backward();
+    sgd.step();
+  }
+  const MeshAnalysis after = net->Analyze(points, facing);
+  EXPECT_GT((after.keypoints - after.coarse_keypoints).abs().max().item<double>(), 1e-4);
 }
 
 // Per-mesh features enter the first layer once per mesh; the result is the plain MLP on the
@@ -358,31 +388,36 @@ TEST(ModelRepository, PublishLoadAndRefuseDamage) {
   std::filesystem::remove_all(root);
 }
 
-// The facing network's point and neighbour counts travel in the manifest; a manifest
-// without them (versions made before they were options) loads with 256 and 8.
-TEST(ModelRepository, FacingSettingsTravelInTheManifest) {
+// The facing network's point and neighbour counts, the surface samples and the keypoint
+// refinement travel in the manifest; a manifest without them (versions made before they
+// were options) loads with 256, 8, the vertices and one detector stage.
+TEST(ModelRepository, NetworkSettingsTravelInTheManifest) {
   const std::string root = TempDir("facing");
   PoseTransferNetOptions options{16, 32, 32};
   options.facing_points = 64;
   options.facing_neighbours = 4;
   options.surface_samples = 512;
+  options.keypoint_refinement = true;
   PoseTransferNet net(Humanoid24Tree(), options);
   PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v1, PublishModelVersion(root, "h", net, "{}", "{}"));
   PT_ASSERT_OK_AND_ASSIGN(LoadedModel loaded, LoadModelVersion(v1.directory));
   EXPECT_EQ(loaded.net->options().facing_points, 64);
   EXPECT_EQ(loaded.net->options().facing_neighbours, 4);
   EXPECT_EQ(loaded.net->options().surface_samples, 512);
+  EXPECT_TRUE(loaded.net->options().keypoint_refinement);
   const std::string manifest_path = v1.directory + "/manifest.json";
   PT_ASSERT_OK_AND_ASSIGN(const std::string text, ReadFileBytes(manifest_path, 1 << 20));
   nlohmann::json manifest = nlohmann::json::parse(text);
   manifest["network"].erase("facing_points");
   manifest["network"].erase("facing_neighbours");
   manifest["network"].erase("surface_samples");
+  manifest["network"].erase("keypoint_refinement");
   ASSERT_TRUE(WriteFileAtomically(manifest_path, manifest.dump()).ok());
   PT_ASSERT_OK_AND_ASSIGN(LoadedModel old, LoadModelVersion(v1.directory));
   EXPECT_EQ(old.net->options().facing_points, 256);
   EXPECT_EQ(old.net->options().facing_neighbours, 8);
   EXPECT_EQ(old.net->options().surface_samples, 0);  // older models read the vertices
+  EXPECT_FALSE(old.net->options().keypoint_refinement);
   for (const auto& [key, bad] : {std::pair{"facing_points", 3}, {"surface_samples", 8}}) {
     nlohmann::json damaged = manifest;
     damaged["network"][key] = bad;
@@ -480,6 +515,44 @@ TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
             "posetransfer-train --preset default --data d --species quadruped --name q --seed 1 "
             "--facing_steps 3000 --whole_learning_rate 0 --spike_factor 0 --surface_fraction 0 "
             "--cycle_weight 0");
+  config = *PresetConfig("default");
+  config.data = "d";
+  config.name = "q";
+  config.net.keypoint_refinement = !config.net.keypoint_refinement;
+  config.init_from = "models/humanoid/1";
+  EXPECT_EQ(TrainCommand(config),
+            absl::StrCat("posetransfer-train --preset default --data d --species humanoid --name q --seed 1 "
+                         "--keypoint_refinement ", config.net.keypoint_refinement ? 1 : 0,
+                         " --init_from models/humanoid/1"));
+}
+
+// --init_from copies the parameters a published version shares with the new network and
+// leaves a new stage's alone; another tree or other widths are refused.
+TEST(Trainer, InitFromCopiesSharedParametersOnly) {
+  const std::string root = TempDir("init_from");
+  PoseTransferNet published(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v, PublishModelVersion(root, "h", published, "{}", "{}"));
+  PoseTransferNetOptions options{16, 32, 32};
+  options.keypoint_refinement = true;
+  PoseTransferNet net(Humanoid24Tree(), options);
+  const at::Tensor fresh_head = net->named_parameters()["keypoint_refine_head.0.weight"].clone();
+  PT_ASSERT_OK_AND_ASSIGN(const std::string said, CopyParametersFrom(net, v.directory));
+  EXPECT_THAT(said, ::testing::StartsWith("initialised 52 of 58 parameters from " + v.directory));
+  EXPECT_THAT(said, ::testing::HasSubstr("new: keypoint_refine_head.0.weight"));
+  const auto source = published->named_parameters();
+  for (const auto& p : net->named_parameters()) {
+    if (absl::StartsWith(p.key(), "keypoint_refine_head")) continue;
+    EXPECT_TRUE(at::equal(p.value(), source[p.key()])) << p.key();
+  }
+  EXPECT_TRUE(at::equal(net->named_parameters()["keypoint_refine_head.0.weight"], fresh_head));
+
+  PoseTransferNet wider(Humanoid24Tree(), PoseTransferNetOptions{16, 64, 32});
+  EXPECT_THAT(CopyParametersFrom(wider, v.directory), StatusIs(absl::StatusCode::kInvalidArgument));
+  PoseTransferNet quadruped(Quadruped26Tree(), PoseTransferNetOptions{16, 32, 32});
+  EXPECT_THAT(CopyParametersFrom(quadruped, v.directory),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(CopyParametersFrom(net, root + "/h/7"), StatusIs(absl::StatusCode::kNotFound));
+  std::filesystem::remove_all(root);
 }
 
 TEST(Trainer, EachPhaseDecaysItsOwnLearningRate) {
