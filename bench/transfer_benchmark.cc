@@ -2,12 +2,20 @@
 // ~7k-vertex meshes through PoseTransferRunner, and its parts (a cached source skips its
 // analysis; a sphere, whose facing is ambiguous, gets the 8-turn facing ensemble).
 //   build/bin/transfer_benchmark [--benchmark_filter=...]
-// Reads models/humanoid/1 and samples/ relative to the project root (compiled in).
+// Reads the newest version of models/humanoid (or the version directory in the
+// POSETRANSFER_MODEL environment variable) and samples/ relative to the project root
+// (compiled in).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <memory>
+#include <string>
 
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/inference/pose_transfer_runner.h"
 #include "tests/testing/test_meshes.h"
@@ -24,7 +32,19 @@ const Fixture* Load() {
   static const Fixture* fixture = [] {
     auto f = new Fixture;
     const std::string root = POSETRANSFER_SOURCE_DIR;
-    auto runner = PoseTransferRunner::Load(root + "/models/humanoid/1", {.threads = 2});
+    std::string model;
+    if (const char* given = std::getenv("POSETRANSFER_MODEL")) {
+      model = given;
+    } else {
+      int64_t newest = 0;
+      for (const auto& entry : std::filesystem::directory_iterator(root + "/models/humanoid")) {
+        int64_t v = 0;
+        if (absl::SimpleAtoi(entry.path().filename().string(), &v)) newest = std::max(newest, v);
+      }
+      model = absl::StrCat(root, "/models/humanoid/", newest);
+    }
+    std::fprintf(stderr, "transfer_benchmark: %s\n", model.c_str());
+    auto runner = PoseTransferRunner::Load(model, {.threads = 2});
     // The 6,710-vertex sample as both source and target.
     auto s = ReadMeshFile(root + "/samples/humanoid_tgt.obj");
     auto t = ReadMeshFile(root + "/samples/humanoid_tgt.obj");

@@ -3,8 +3,9 @@
 # scores every method on its test pair lists, writing everything to out/benchmark/:
 #  1. posetransfer-synth -> out/benchmark/data (about 100 s, ~580 MB) and its contact sheet;
 #  2. posetransfer-eval for the source / oracle / oracle-no-twist baselines and the
-#     shipped models (models/humanoid/1 on the humanoid and cross-resolution lists,
-#     models/quadruped/1 on the quadruped list), JSON reports and preview PNGs
+#     shipped models (the newest version of models/humanoid on the humanoid and
+#     cross-resolution lists, of models/quadruped on the quadruped list, as the server
+#     serves them), JSON reports and preview PNGs
 #     (source | target | result | truth);
 #  3. with ../shared/data/real-dev present: the real-character triplets, no transfer vs
 #     the humanoid model.
@@ -32,18 +33,20 @@ for method in source oracle oracle-no-twist; do
   echo "== $method"
   "$bin/posetransfer-eval" --data "$data" --method "$method" --json "$out/$method.json"
 done
-echo "== models/humanoid/1 (humanoid, cross_resolution)"
-"$bin/posetransfer-eval" --data "$data" --method model --model models/humanoid/1 \
+newest() { echo "models/$1/$(ls "models/$1" | grep -E '^[0-9]+$' | sort -n | tail -n 1)"; }
+humanoid=$(newest humanoid) quadruped=$(newest quadruped)
+echo "== $humanoid (humanoid, cross_resolution)"
+"$bin/posetransfer-eval" --data "$data" --method model --model "$humanoid" \
   --lists humanoid,cross_resolution --json "$out/model_humanoid.json" --preview "$out/preview"
-echo "== models/quadruped/1 (quadruped)"
-"$bin/posetransfer-eval" --data "$data" --method model --model models/quadruped/1 \
+echo "== $quadruped (quadruped)"
+"$bin/posetransfer-eval" --data "$data" --method model --model "$quadruped" \
   --lists quadruped --json "$out/model_quadruped.json" --preview "$out/preview"
 
 real="$root/../shared/data/real-dev"
 if [[ -d "$real" ]]; then
-  echo "== real development characters (x1e-4): no transfer, then models/humanoid/1"
+  echo "== real development characters (x1e-4): no transfer, then $humanoid"
   "$bin/posetransfer-eval" --triplets "$real" | tail -n 1
-  "$bin/posetransfer-eval" --triplets "$real" --model models/humanoid/1 | tail -n 1
+  "$bin/posetransfer-eval" --triplets "$real" --model "$humanoid" | tail -n 1
 fi
 echo
 echo "benchmark: wrote $out"
