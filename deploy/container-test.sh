@@ -116,27 +116,30 @@ cli transfer "$root/samples/humanoid_src.obj" "$root/samples/humanoid_tgt.obj" -
   > "$out/transfer.txt"
 [[ $(grep -c '^v ' "$out/result.obj") == $(grep -c '^v ' "$root/samples/humanoid_src.obj") ]] \
   || fail "the result does not have the source's vertices"
-grep -q "model humanoid/1" "$out/transfer.txt" || fail "not served by humanoid/1"
+# The image ships versions 1..N of the humanoid; the server serves the newest.
+shipped=$(ls "$root/models/humanoid" | grep -E '^[0-9]+$' | sort -n | tail -n 1)
+copied=$((shipped + 1)) trained=$((shipped + 2))
+grep -q "model humanoid/$shipped" "$out/transfer.txt" || fail "not served by humanoid/$shipped"
 curl -fsS "http://127.0.0.1:$METRICS_PORT/metrics" | grep -q '^posetransfer_requests_total' \
   || fail "/metrics"
 say "transfer and /metrics answer"
 
 # Hot reload: a new version appears in the mounted volume (copied, then renamed into place).
 models=$(podman volume inspect "$VOLUME" --format '{{.Mountpoint}}')
-[[ -d $models/humanoid/1 ]] || fail "the volume was not seeded with the image's models"
-cp -r "$root/models/humanoid/1" "$models/humanoid/.incoming-2"
-mv "$models/humanoid/.incoming-2" "$models/humanoid/2"
+[[ -d $models/humanoid/$shipped ]] || fail "the volume was not seeded with the image's models"
+cp -r "$root/models/humanoid/$shipped" "$models/humanoid/.incoming-$copied"
+mv "$models/humanoid/.incoming-$copied" "$models/humanoid/$copied"
 for _ in $(seq 1 120); do
-  cli models 2> /dev/null | grep -qP "^humanoid/2\tAVAILABLE" && break
+  cli models 2> /dev/null | grep -qP "^humanoid/$copied\tAVAILABLE" && break
   sleep 1
 done
-cli models | grep -qP "^humanoid/2\tAVAILABLE" || fail "humanoid/2 was not loaded"
-cli transfer "$root/samples/humanoid_src.obj" "$root/samples/humanoid_tgt.obj" -o "$out/v2.obj" \
-  | grep -q "model humanoid/2" || fail "humanoid/2 does not serve"
-say "hot reload: humanoid/2 serves"
+cli models | grep -qP "^humanoid/$copied\tAVAILABLE" || fail "humanoid/$copied was not loaded"
+cli transfer "$root/samples/humanoid_src.obj" "$root/samples/humanoid_tgt.obj" -o "$out/copied.obj" \
+  | grep -q "model humanoid/$copied" || fail "humanoid/$copied does not serve"
+say "hot reload: humanoid/$copied serves"
 
 # The compose file's trainer service: the same image as the trainer, in a second container
-# sharing the volume, publishes humanoid/3 (quick preset); the server loads it.
+# sharing the volume, publishes the next version (quick preset); the server loads it.
 trainer="${NAME}-trainer"
 podman rm -f "$trainer" > /dev/null 2>&1 || true
 podman volume rm -f "$VOLUME-work" > /dev/null 2>&1 || true
@@ -146,12 +149,12 @@ podman run --rm --read-only --name "$trainer" -v "$VOLUME:/models" -v "$VOLUME-w
    --data /work/data --species humanoid --preset quick --model_root /models --name humanoid \
    --work_dir /work/train" > "$WORK/trainer.log" 2>&1 || { tail -20 "$WORK/trainer.log"; fail "the trainer"; }
 for _ in $(seq 1 120); do
-  cli models 2> /dev/null | grep -qP "^humanoid/3\tAVAILABLE" && break
+  cli models 2> /dev/null | grep -qP "^humanoid/$trained\tAVAILABLE" && break
   sleep 1
 done
-cli transfer "$root/samples/humanoid_src.obj" "$root/samples/humanoid_tgt.obj" -o "$out/v3.obj" \
-  | grep -q "model humanoid/3" || fail "the trained humanoid/3 does not serve"
-say "trainer container published humanoid/3 and it serves"
+cli transfer "$root/samples/humanoid_src.obj" "$root/samples/humanoid_tgt.obj" -o "$out/trained.obj" \
+  | grep -q "model humanoid/$trained" || fail "the trained humanoid/$trained does not serve"
+say "trainer container published humanoid/$trained and it serves"
 
 # Drain: SIGTERM while a 40-frame motion is running; it completes and the server exits 0.
 targets=()
