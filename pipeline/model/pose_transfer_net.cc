@@ -16,6 +16,13 @@ at::Tensor BinAndNeighbours(const at::Tensor& c) {
   return at::cat({(c - 1).remainder(kFacingBins), c, (c + 1).remainder(kFacingBins)}, 1);
 }
 
+// Keypoints (B, K, 3) voted by N points: sum_i softmax_i(s_ik) (anchor_ik + 0.1 o_ik) for
+// scores (B, N, K, 4) = (s, o) and anchors broadcastable to (B, N, K, 3).
+at::Tensor SoftVote(const at::Tensor& scores, const at::Tensor& anchors) {
+  const at::Tensor weight = at::softmax(scores.select(-1, 0), /*dim=*/1);  // (B, N, K)
+  return (weight.unsqueeze(-1) * (anchors + scores.narrow(-1, 1, 3) * 0.1)).sum(1);
+}
+
 // Per-point (or per-row) MLP: Linear + GELU between layers, none after the last.
 torch::nn::Sequential Mlp(const std::vector<int64_t>& widths) {
   torch::nn::Sequential seq;
@@ -298,9 +305,7 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   const at::Tensor head =
       ForwardWithMeshFeatures(keypoint_head_, {in.features, in.global}).view({b, n, k, 4});
   // Each keypoint is a soft-argmax over the points, each point voting with an offset.
-  const at::Tensor vote = at::softmax(head.select(-1, 0), /*dim=*/1);          // (B, N, K)
-  const at::Tensor position = in.points.unsqueeze(2) + head.narrow(-1, 1, 3) * 0.1;  // (B, N, K, 3)
-  at::Tensor keypoints = (vote.unsqueeze(-1) * position).sum(1);  // (B, K, 3), facing +Z
+  at::Tensor keypoints = SoftVote(head, in.points.unsqueeze(2));  // (B, K, 3), facing +Z
   // Back to the input's orientation: rows k R^T.
   const at::Tensor to_input = R.transpose(-1, -2);
   if (keypoint_refine_head_) {
@@ -309,11 +314,11 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
     // to +-2: precise near the point, a direction beyond 0.2 (canonical units).
     const at::Tensor relation =
         ((keypoints.detach().unsqueeze(1) - in.points.unsqueeze(2)) * 10.0).clamp(-2.0, 2.0).flatten(2);
-    const at::Tensor second =
+    // The points vote again, with offsets from the first stage's keypoints.
+    keypoints = SoftVote(
         ForwardWithMeshFeatures(keypoint_refine_head_, {in.features, relation, in.global})
-            .view({b, n, k, 4});
-    const at::Tensor weight = at::softmax(second.select(-1, 0), /*dim=*/1);  // (B, N, K)
-    keypoints = keypoints + (weight.unsqueeze(-1) * second.narrow(-1, 1, 3)).sum(1) * 0.1;
+            .view({b, n, k, 4}),
+        keypoints.unsqueeze(1));
   }
   m.keypoints = at::matmul(keypoints, to_input);
   const at::Tensor relative = (m.keypoints - m.keypoints.select(1, 0).unsqueeze(1)).flatten(1);
