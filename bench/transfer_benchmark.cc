@@ -7,17 +7,15 @@
 // (compiled in).
 #include <benchmark/benchmark.h>
 
-#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <memory>
 #include <string>
 
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/inference/pose_transfer_runner.h"
+#include "pipeline/model/model_repository.h"
 #include "tests/testing/test_meshes.h"
 
 namespace posetransfer::pipeline {
@@ -36,12 +34,7 @@ const Fixture* Load() {
     if (const char* given = std::getenv("POSETRANSFER_MODEL")) {
       model = given;
     } else {
-      int64_t newest = 0;
-      for (const auto& entry : std::filesystem::directory_iterator(root + "/models/humanoid")) {
-        int64_t v = 0;
-        if (absl::SimpleAtoi(entry.path().filename().string(), &v)) newest = std::max(newest, v);
-      }
-      model = absl::StrCat(root, "/models/humanoid/", newest);
+      model = absl::StrCat(root, "/models/humanoid/", HighestModelVersion(root + "/models", "humanoid"));
     }
     std::fprintf(stderr, "transfer_benchmark: %s\n", model.c_str());
     auto runner = PoseTransferRunner::Load(model, {.threads = 2});

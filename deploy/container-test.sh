@@ -117,7 +117,7 @@ cli transfer "$root/samples/humanoid_src.obj" "$root/samples/humanoid_tgt.obj" -
 [[ $(grep -c '^v ' "$out/result.obj") == $(grep -c '^v ' "$root/samples/humanoid_src.obj") ]] \
   || fail "the result does not have the source's vertices"
 # The image ships versions 1..N of the humanoid; the server serves the newest.
-shipped=$(ls "$root/models/humanoid" | grep -E '^[0-9]+$' | sort -n | tail -n 1)
+shipped=$("$root/scripts/newest-version.sh" "$root/models/humanoid")
 copied=$((shipped + 1)) trained=$((shipped + 2))
 grep -q "model humanoid/$shipped" "$out/transfer.txt" || fail "not served by humanoid/$shipped"
 curl -fsS "http://127.0.0.1:$METRICS_PORT/metrics" | grep -q '^posetransfer_requests_total' \

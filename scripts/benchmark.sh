@@ -33,8 +33,8 @@ for method in source oracle oracle-no-twist; do
   echo "== $method"
   "$bin/posetransfer-eval" --data "$data" --method "$method" --json "$out/$method.json"
 done
-newest() { echo "models/$1/$(ls "models/$1" | grep -E '^[0-9]+$' | sort -n | tail -n 1)"; }
-humanoid=$(newest humanoid) quadruped=$(newest quadruped)
+humanoid=models/humanoid/$(scripts/newest-version.sh models/humanoid)
+quadruped=models/quadruped/$(scripts/newest-version.sh models/quadruped)
 echo "== $humanoid (humanoid, cross_resolution)"
 "$bin/posetransfer-eval" --data "$data" --method model --model "$humanoid" \
   --lists humanoid,cross_resolution --json "$out/model_humanoid.json" --preview "$out/preview"

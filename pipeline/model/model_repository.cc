@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <sstream>
 
@@ -34,6 +35,19 @@ absl::Status Fsync(const std::string& path) {
 
 }  // namespace
 
+int64_t HighestModelVersion(const std::string& root, const std::string& name) {
+  int64_t highest = 0;
+  std::error_code error;
+  for (fs::directory_iterator it(fs::path(root) / name, error), end; !error && it != end;
+       it.increment(error)) {
+    int64_t v = 0;
+    if (it->is_directory(error) && absl::SimpleAtoi(it->path().filename().string(), &v)) {
+      highest = std::max(highest, v);
+    }
+  }
+  return highest;
+}
+
 absl::StatusOr<PublishedModel> PublishModelVersion(const std::string& root,
                                                    const std::string& name,
                                                    PoseTransferNet& net,
@@ -43,14 +57,7 @@ absl::StatusOr<PublishedModel> PublishModelVersion(const std::string& root,
   std::error_code error;
   fs::create_directories(base, error);
   if (error) return absl::PermissionDeniedError(absl::StrCat("cannot create ", base.string()));
-  int64_t version = 0;
-  for (const auto& entry : fs::directory_iterator(base)) {
-    int64_t v = 0;
-    if (entry.is_directory() && absl::SimpleAtoi(entry.path().filename().string(), &v)) {
-      version = std::max(version, v);
-    }
-  }
-  ++version;
+  const int64_t version = HighestModelVersion(root, name) + 1;
   const fs::path temporary = base / absl::StrCat(".tmp-", version, "-", ::getpid());
   fs::remove_all(temporary, error);
   fs::create_directories(temporary, error);

@@ -23,7 +23,11 @@ struct PublishedModel {
   int64_t version = 0;
 };
 
-/// Publishes `net` as the next version (1 + the highest existing) of ROOT/<name>.
+/// The highest version number among the numbered folders of ROOT/<name>; 0 when there
+/// is none (or no such folder).
+int64_t HighestModelVersion(const std::string& root, const std::string& name);
+
+/// Publishes `net` as the next version (1 + HighestModelVersion) of ROOT/<name>.
 /// `training_json` and `metrics_json` are JSON objects stored in the manifest.
 absl::StatusOr<PublishedModel> PublishModelVersion(const std::string& root,
                                                    const std::string& name,

@@ -32,7 +32,7 @@ src_vertices=$(grep -c '^v ' "$src") tgt_vertices=$(grep -c '^v ' "$tgt")
 # models, health, help.
 expect_code 0 cli health
 expect_code 0 cli models
-newest=$(ls "$models/humanoid" | grep -E '^[0-9]+$' | sort -n | tail -n 1)  # served: latest
+newest=$("$here/../../scripts/newest-version.sh" "$models/humanoid")  # served: latest
 grep -q "humanoid/$newest.*AVAILABLE" "$work/out.txt"
 for command in transfer motion analyze models health; do
   expect_code 0 cli "$command" --help
