@@ -4,6 +4,7 @@
 //   posetransfer-eval --data data/synth --method oracle|source|oracle-no-twist|model
 //                     [--model models/humanoid/1] [--lists humanoid,quadruped,...]
 //                     [--json out.json] [--preview DIR] [--preview_count 4]
+//                     [--labelled_keypoints source|target|both] [--forward +z]
 //   posetransfer-eval --triplets DIR   (NN_src.obj, NN_tgt.obj, NN_gt.obj, NN_out.obj;
 //                                       without NN_out the source itself is scored)
 // Exit codes: 0 ok, 2 usage, 3 unreadable input, 4 output not written.
@@ -37,6 +38,9 @@ ABSL_FLAG(std::string, json, "", "Also write the report as JSON here.");
 ABSL_FLAG(std::string, preview, "", "Folder for source | target | result | truth PNGs.");
 ABSL_FLAG(int, preview_count, 4, "Pairs per list to preview.");
 ABSL_FLAG(std::string, triplets, "", "Score a folder of NN_src/NN_gt/NN_out OBJ triplets.");
+ABSL_FLAG(std::string, labelled_keypoints, "",
+          "With --method model: source, target or both: give the model those meshes' "
+          "labelled keypoints instead of detecting them (what the detector's errors cost).");
 ABSL_FLAG(std::string, forward, "",
           "With --method model: the axis every character faces (+z, ...); empty: estimated.");
 
@@ -74,17 +78,39 @@ absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
   return pipeline::PoseTransferRunner::Load(absl::GetFlag(FLAGS_model), {});
 }
 
+// Which meshes' labelled keypoints the model is given (--labelled_keypoints).
+struct LabelledKeypoints {
+  bool source = false, target = false;
+};
+
+absl::StatusOr<LabelledKeypoints> ParseLabelledKeypoints(const std::string& text) {
+  if (text.empty()) return LabelledKeypoints{};
+  if (text == "source") return LabelledKeypoints{true, false};
+  if (text == "target") return LabelledKeypoints{false, true};
+  if (text == "both") return LabelledKeypoints{true, true};
+  return absl::InvalidArgumentError(
+      absl::StrCat("--labelled_keypoints '", text, "': give source, target or both"));
+}
+
 // `orientation`: +Y up, and the facing of --forward when given.
 pipeline::TransferMethod ModelMethod(const pipeline::PoseTransferRunner* runner,
-                                     const pipeline::MeshOrientation& orientation) {
-  return [runner, orientation](const pipeline::PairInputs& in)
+                                     const pipeline::MeshOrientation& orientation,
+                                     LabelledKeypoints labelled) {
+  return [runner, orientation, labelled](const pipeline::PairInputs& in)
              -> absl::StatusOr<pipeline::TransferOutput> {
     if (in.tree->name() != runner->tree()) {
       return absl::FailedPreconditionError(absl::StrCat(
           "the model is for ", runner->tree(), ", the pair is ", in.tree->name()));
     }
-    absl::StatusOr<pipeline::RunnerResult> r =
-        runner->Transfer(in.source.mesh, in.target.mesh, {}, orientation);
+    absl::StatusOr<pipeline::AnalysisResult> s =
+        runner->Analyze(in.source.mesh, orientation, pipeline::AnalysisRole::kSource,
+                        labelled.source ? &in.source_labels.keypoints : nullptr);
+    if (!s.ok()) return s.status();
+    absl::StatusOr<pipeline::AnalysisResult> t =
+        runner->Analyze(in.target.mesh, orientation, pipeline::AnalysisRole::kTarget,
+                        labelled.target ? &in.target_labels.keypoints : nullptr);
+    if (!t.ok()) return t.status();
+    absl::StatusOr<pipeline::RunnerResult> r = runner->Transfer(*s->analysis, *t->analysis, {});
     if (!r.ok()) return r.status();
     return pipeline::TransferOutput{r->V, r->result_keypoints, r->weights};
   };
@@ -178,7 +204,13 @@ int Run() {
       return 3;
     }
     runner = std::move(*loaded);
-    method = ModelMethod(runner.get(), orientation);
+    absl::StatusOr<LabelledKeypoints> labelled =
+        ParseLabelledKeypoints(absl::GetFlag(FLAGS_labelled_keypoints));
+    if (!labelled.ok()) {
+      std::fprintf(stderr, "%s\n", std::string(labelled.status().message()).c_str());
+      return 2;
+    }
+    method = ModelMethod(runner.get(), orientation, *labelled);
   } else {
     method = pipeline::BuiltinMethod(absl::GetFlag(FLAGS_method));
   }
@@ -189,6 +221,9 @@ int Run() {
   const std::string preview = absl::GetFlag(FLAGS_preview);
   if (!preview.empty()) std::filesystem::create_directories(preview);
   nlohmann::json report_json = {{"method", absl::GetFlag(FLAGS_method)}, {"lists", {}}};
+  if (!absl::GetFlag(FLAGS_labelled_keypoints).empty()) {
+    report_json["labelled_keypoints"] = absl::GetFlag(FLAGS_labelled_keypoints);
+  }
   std::printf("method %s on %s\n%-18s %6s %9s %9s %10s %9s %8s %8s\n",
               absl::GetFlag(FLAGS_method).c_str(), root.c_str(), "list", "scored", "PMD", "CD",
               "kp (mm)", "weights", "failed", "skipped");

@@ -29,7 +29,8 @@ ABSL_FLAG(std::string, preset, "default", "quick (minutes, for tests) or default
 ABSL_FLAG(std::string, model_root, "models", "Model repository root to publish into.");
 ABSL_FLAG(std::string, name, "", "Model name (default: the species).");
 ABSL_FLAG(std::string, work_dir, "", "Checkpoints and logs (default: work/NAME).");
-ABSL_FLAG(int64_t, steps, 0, "Override the preset's number of steps.");
+ABSL_FLAG(int64_t, steps, -1,
+          "Override the preset's whole-model steps (0: end after the label phase).");
 ABSL_FLAG(uint64_t, seed, 1, "Seed of initialisation and sampling.");
 ABSL_FLAG(int, threads, 0, "LibTorch threads; 0 = the CPUs this process may use.");
 ABSL_FLAG(int64_t, facing_steps, -1, "Override the preset's facing warm-up steps.");
@@ -127,7 +128,7 @@ int main(int argc, char** argv) {
   if (absl::GetFlag(FLAGS_label_steps) >= 0) {
     config->label_steps = absl::GetFlag(FLAGS_label_steps);
   }
-  if (absl::GetFlag(FLAGS_steps) > 0) config->steps = absl::GetFlag(FLAGS_steps);
+  if (absl::GetFlag(FLAGS_steps) >= 0) config->steps = absl::GetFlag(FLAGS_steps);
   if (absl::GetFlag(FLAGS_batch) > 0) config->batch = absl::GetFlag(FLAGS_batch);
   if (absl::GetFlag(FLAGS_validation_pairs) >= 0) {
     config->validation_pairs = absl::GetFlag(FLAGS_validation_pairs);

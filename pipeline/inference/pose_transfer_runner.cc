@@ -73,8 +73,15 @@ NetworkInputs CanonicalInputs(const PoseTransferNet& net, const Mesh& mesh,
 
 absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Mesh& mesh,
                                                   const MeshOrientation& orientation,
-                                                  AnalysisRole role, const MeshLimits& limits) {
+                                                  AnalysisRole role, const MeshLimits& limits,
+                                                  const Keypoints* keypoints) {
   PT_RETURN_IF_ERROR(mesh.Validate(limits));
+  const int64_t joints = net->tree().num_joints();
+  if (keypoints != nullptr && (keypoints->rows() != joints || !keypoints->allFinite())) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "given keypoints must be ", joints, " finite rows (one per joint of ", net->tree().name(),
+        "), got ", keypoints->rows()));
+  }
   PT_ASSIGN_OR_RETURN(CanonicalFrame frame, FitCanonicalFrame(mesh.V, orientation.up));
   std::optional<Eigen::Vector2d> yaw;
   if (orientation.forward.has_value()) {
@@ -88,7 +95,11 @@ absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Me
     }
     const bool source = role == AnalysisRole::kSource;
     const NetworkInputs in = CanonicalInputs(net, mesh, frame);
-    MeshAnalysis m = net->Analyze(in.points, facing, source, in.samples);
+    at::Tensor given;  // undefined: detected
+    if (keypoints != nullptr) {
+      given = PointsTensor(ToCanonical(keypoints->cast<float>(), frame));
+    }
+    MeshAnalysis m = net->Analyze(in.points, facing, source, in.samples, given);
     at::Tensor weights;
     AnalysisResult out;
     out.keypoints = FromCanonical(ToVertices(m.keypoints), frame).cast<double>();
@@ -178,9 +189,10 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
 
 absl::StatusOr<AnalysisResult> PoseTransferRunner::Analyze(const Mesh& mesh,
                                                            const MeshOrientation& orientation,
-                                                           AnalysisRole role) const {
+                                                           AnalysisRole role,
+                                                           const Keypoints* keypoints) const {
   PoseTransferNet net = state_->model.net;
-  return AnalyzeWithNetwork(net, mesh, orientation, role, state_->options.limits);
+  return AnalyzeWithNetwork(net, mesh, orientation, role, state_->options.limits, keypoints);
 }
 
 absl::StatusOr<RunnerResult> PoseTransferRunner::Transfer(const MeshAnalysisHandle& source,

@@ -74,8 +74,13 @@ class PoseTransferRunner {
   /// known, the axis it faces: then the facing is not estimated). InvalidArgument /
   /// ResourceExhausted for meshes that fail Validate() or a forward axis not perpendicular
   /// to up, Internal if the networks fail.
+  /// `keypoints` (K by 3, the mesh's frame and units, joint_names() order), when given, are
+  /// the mesh's joints as its rig has them: they replace the detected keypoints (and, unless
+  /// the orientation says it, the facing estimate). InvalidArgument unless they are K
+  /// finite rows.
   absl::StatusOr<AnalysisResult> Analyze(const Mesh& mesh, const MeshOrientation& orientation,
-                                         AnalysisRole role = AnalysisRole::kSource) const;
+                                         AnalysisRole role = AnalysisRole::kSource,
+                                         const Keypoints* keypoints = nullptr) const;
 
   /// The analysed source in the analysed target's pose (both from this runner).
   /// FailedPrecondition if `source` was analysed as AnalysisRole::kTarget.

@@ -273,12 +273,15 @@ at::Tensor PoseTransferNetImpl::FacingLogitsOverTurns(const at::Tensor& points) 
 }
 
 MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Tensor& facing,
-                                          bool encode_points, const at::Tensor& samples) {
+                                          bool encode_points, const at::Tensor& samples,
+                                          const at::Tensor& keypoints) {
   MeshAnalysis m;
   m.points = points;
   const at::Tensor& read = samples.defined() ? samples : points;
   if (facing.defined() && !is_training()) {
     m.facing = facing;  // nothing to estimate
+  } else if (keypoints.defined() && !is_training()) {
+    m.facing = FacingFromJoints(tree_, keypoints);
   } else {
     m.facing_logits = is_training() ? FacingLogits(read) : FacingLogitsOverTurns(read);
     // The best bin, refined by the circular mean of it and its two neighbours.
@@ -301,7 +304,16 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   const bool own_encoder = options_.keypoint_neighbours > 0;
   const KeypointInputs in =
       KeypointFeatures(own_encoder && samples.defined() ? at::matmul(samples, R) : aligned, m);
-  const int64_t b = points.size(0), n = in.points.size(1), k = tree_.num_joints();
+  m.keypoints = keypoints.defined() ? keypoints : DetectKeypoints(in, R, m);
+  const at::Tensor relative = (m.keypoints - m.keypoints.select(1, 0).unsqueeze(1)).flatten(1);
+  m.twist = twist_head_->forward(at::cat({in.global, relative}, -1))
+                .view({points.size(0), tree_.num_joints(), 2});
+  return m;
+}
+
+at::Tensor PoseTransferNetImpl::DetectKeypoints(const KeypointInputs& in, const at::Tensor& R,
+                                                MeshAnalysis& m) {
+  const int64_t b = in.points.size(0), n = in.points.size(1), k = tree_.num_joints();
   const at::Tensor head =
       ForwardWithMeshFeatures(keypoint_head_, {in.features, in.global}).view({b, n, k, 4});
   // Each keypoint is a soft-argmax over the points, each point voting with an offset.
@@ -320,10 +332,7 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
             .view({b, n, k, 4}),
         keypoints.unsqueeze(1));
   }
-  m.keypoints = at::matmul(keypoints, to_input);
-  const at::Tensor relative = (m.keypoints - m.keypoints.select(1, 0).unsqueeze(1)).flatten(1);
-  m.twist = twist_head_->forward(at::cat({in.global, relative}, -1)).view({b, k, 2});
-  return m;
+  return at::matmul(keypoints, to_input);
 }
 
 PoseTransferNetImpl::KeypointInputs PoseTransferNetImpl::KeypointFeatures(

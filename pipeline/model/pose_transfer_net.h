@@ -94,8 +94,13 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// `samples` (B, S, 3), when defined, are what the facing network and (when it has its
   /// own encoder) the keypoint detector read instead of `points`: SurfaceSamples of the
   /// mesh (options().surface_samples of them).
+  /// `keypoints` (B, K, 3), when defined, are the mesh's joints in the frame of `points`
+  /// (e.g. from its rig): they replace the detector's keypoints, which are then not
+  /// computed, and the twist network reads them; without `facing` the facing is theirs
+  /// (FacingFromJoints) instead of an estimate.
   MeshAnalysis Analyze(const at::Tensor& points, const at::Tensor& facing = at::Tensor(),
-                       bool encode_points = true, const at::Tensor& samples = at::Tensor());
+                       bool encode_points = true, const at::Tensor& samples = at::Tensor(),
+                       const at::Tensor& keypoints = at::Tensor());
 
   /// Scores (B, kFacingBins) of the facing yaw bins of points (B, N, 3), from local
   /// k-NN geometry of up to options().facing_points of them (evenly spaced in input order).
@@ -135,6 +140,9 @@ class PoseTransferNetImpl : public torch::nn::Module {
   // What the detector reads of points (B, N, 3) already turned to face +Z, whose shared
   // per-point encoding is in `shared`.
   KeypointInputs KeypointFeatures(const at::Tensor& aligned, const MeshAnalysis& shared);
+  // The detector's keypoints (B, K, 3) in the input's frame, from what it reads of the
+  // points turned by rows p R to face +Z; sets m.coarse_keypoints where there are two stages.
+  at::Tensor DetectKeypoints(const KeypointInputs& in, const at::Tensor& R, MeshAnalysis& m);
 
   torch::nn::Sequential facing_edges_{nullptr}, facing_encoder_{nullptr}, facing_head_{nullptr};
   torch::nn::Sequential keypoint_edges_{nullptr}, keypoint_encoder_{nullptr},

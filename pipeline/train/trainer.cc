@@ -21,6 +21,7 @@
 #include "pipeline/common/cpu_count.h"
 #include "pipeline/common/file_io.h"
 #include "pipeline/common/gradient_spike_guard.h"
+#include "pipeline/common/heap_tuning.h"
 #include "pipeline/common/status_macros.h"
 #include "pipeline/data/mesh_record.h"
 #include "pipeline/eval/pair_list.h"
@@ -115,12 +116,15 @@ absl::Status TrainConfig::Validate() const {
   if (species != "humanoid" && species != "quadruped") {
     return absl::InvalidArgumentError("species must be humanoid or quadruped");
   }
-  if (steps < 1 || facing_steps < 0 || label_steps < 0 || batch < 1 || points < 16 ||
+  if (steps < 0 || facing_steps < 0 || label_steps < 0 || batch < 1 || points < 16 ||
       learning_rate <= 0 || !(whole_learning_rate >= 0) || !(spike_factor >= 0) ||
       log_every < 1 || checkpoint_every < 1 || validate_every < 1 || validation_pairs < 0) {
     return absl::InvalidArgumentError(
-        "steps, batch, points (>= 16), learning_rate and the intervals must be positive; "
-        "whole_learning_rate and spike_factor must not be negative");
+        "batch, points (>= 16), learning_rate and the intervals must be positive; the step "
+        "counts, whole_learning_rate and spike_factor must not be negative");
+  }
+  if (facing_steps + label_steps + steps < 1) {
+    return absl::InvalidArgumentError("facing_steps + label_steps + steps must be at least 1");
   }
   PT_RETURN_IF_ERROR(net.Validate());
   if (!(augment.surface_fraction >= 0 && augment.surface_fraction <= 1)) {
@@ -358,6 +362,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
     if (progress) progress(line);
   };
   at::set_num_threads(config.threads > 0 ? config.threads : UsableCpuCount());
+  KeepFreedMemoryForReuse();
   at::manual_seed(config.seed);
   PT_ASSIGN_OR_RETURN(const TrainingSet set, TrainingSet::Load(config.data, config.species));
   PT_ASSIGN_OR_RETURN(const KinematicTree* tree, StandardTree(set.tree));

@@ -28,7 +28,8 @@ struct TrainConfig {
   /// Three phases, each with its own learning-rate decay (LearningRate): `facing_steps`
   /// train only the facing network (on the 4 x batch meshes of each batch),
   /// `label_steps` the terms that compare with labels only (ComputeLabelLosses: facing,
-  /// keypoints, GMM skinning; no transfers), `steps` the whole model.
+  /// keypoints, GMM skinning; no transfers), `steps` the whole model. Any may be 0 (e.g.
+  /// a label-only fine-tune with `init_from`), all together at least 1.
   int64_t facing_steps = 0;
   int64_t label_steps = 0;
   int64_t steps = 1000;

@@ -481,6 +481,34 @@ TEST_F(PoseTransferRunnerTest, TargetAnalysisSkipsTheWeightsButNotTheResult) {
               StatusIs(absl::StatusCode::kFailedPrecondition));
 }
 
+// Joints a client knows (its rig's) replace the detected ones: the analysis returns them,
+// and a mesh transferred onto itself, both given the same joints, keeps them (identity
+// rotations). Anything but K finite rows is refused.
+TEST_F(PoseTransferRunnerTest, GivenKeypointsReplaceTheDetectedOnes) {
+  Keypoints joints = a.rest_joints;
+  joints.col(0).array() += 0.01;
+  PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult detected, runner->Analyze(a.train.mesh, {}));
+  PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult s,
+                          runner->Analyze(a.train.mesh, {}, AnalysisRole::kSource, &joints));
+  PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult t,
+                          runner->Analyze(a.train.mesh, {}, AnalysisRole::kTarget, &joints));
+  EXPECT_GT((detected.keypoints - joints).cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_LT((s.keypoints - joints).cwiseAbs().maxCoeff(), 1e-5);
+  EXPECT_LT((t.keypoints - joints).cwiseAbs().maxCoeff(), 1e-5);
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r, runner->Transfer(*s.analysis, *t.analysis, {}));
+  EXPECT_LT((r.result_keypoints - joints).cwiseAbs().maxCoeff(), 1e-4);
+  for (const Eigen::Matrix3d& L : r.local_rotations) {
+    EXPECT_LT((L - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-4);
+  }
+  const Keypoints too_few = joints.topRows(3);
+  EXPECT_THAT(runner->Analyze(a.train.mesh, {}, AnalysisRole::kSource, &too_few),
+              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("24 finite rows")));
+  Keypoints nan = joints;
+  nan(5, 1) = std::nan("");
+  EXPECT_THAT(runner->Analyze(a.train.mesh, {}, AnalysisRole::kTarget, &nan),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+}
+
 // A few identities and pairs of each kind: enough to train and validate for some steps.
 absl::Status GenerateSmallDataset(const std::string& dir) {
   synth::DatasetOptions data;
@@ -683,6 +711,27 @@ TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
                        .at("whole_learning_rate")
                        .get<double>(),
                    2e-4);
+  // A label-only fine-tune (no whole-model step) of the third version still validates
+  // and publishes.
+  TrainConfig labels_only = config;
+  labels_only.work_dir = root + "/work_labels";
+  labels_only.init_from = third.directory;
+  labels_only.facing_steps = 0;
+  labels_only.label_steps = 3;
+  labels_only.steps = 0;
+  lines.clear();
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel fourth,
+                          Train(labels_only, [&](const std::string& l) { lines.push_back(l); }));
+  EXPECT_EQ(fourth.version, 4);
+  EXPECT_THAT(lines, ::testing::Contains(::testing::HasSubstr("step 3/3")));
+  PT_ASSERT_OK_AND_ASSIGN(const LoadedModel fourth_model, LoadModelVersion(fourth.directory));
+  const nlohmann::json fourth_metrics =
+      nlohmann::json::parse(fourth_model.manifest_json).at("metrics");
+  EXPECT_EQ(fourth_metrics.at("steps").get<int64_t>(), 3);
+  EXPECT_GE(fourth_metrics.at("validation_pmd").get<double>(), 0.0);
+  labels_only.label_steps = 0;
+  EXPECT_THAT(Train(labels_only, nullptr).status(),
+              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("at least 1")));
   PT_ASSERT_OK_AND_ASSIGN(auto runner, PoseTransferRunner::Load(second.directory, {.threads = 1}));
   const synth::Character a = synth::BuildCharacter(Humanoid24Tree(), "a", 5);
   PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r, runner->Transfer(a.train.mesh, a.test.mesh, {}));
