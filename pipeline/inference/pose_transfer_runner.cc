@@ -77,10 +77,13 @@ absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Me
                                                   const Keypoints* keypoints) {
   PT_RETURN_IF_ERROR(mesh.Validate(limits));
   const int64_t joints = net->tree().num_joints();
-  if (keypoints != nullptr && (keypoints->rows() != joints || !keypoints->allFinite())) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "given keypoints must be ", joints, " finite rows (one per joint of ", net->tree().name(),
-        "), got ", keypoints->rows()));
+  if (keypoints != nullptr && keypoints->rows() != joints) {
+    return absl::InvalidArgumentError(absl::StrCat("given keypoints: ", keypoints->rows(),
+                                                   " rows, but ", net->tree().name(), " has ",
+                                                   joints, " joints (one row each)"));
+  }
+  if (keypoints != nullptr && !keypoints->allFinite()) {
+    return absl::InvalidArgumentError("given keypoints hold NaN or infinite coordinates");
   }
   PT_ASSIGN_OR_RETURN(CanonicalFrame frame, FitCanonicalFrame(mesh.V, orientation.up));
   std::optional<Eigen::Vector2d> yaw;

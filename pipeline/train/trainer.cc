@@ -205,7 +205,7 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
     c.validation_pairs = 4;
   } else if (preset == "default") {
     c.facing_steps = 12000;
-    c.label_steps = 1500;
+    c.label_steps = 5000;
     c.steps = 600;
     c.whole_learning_rate = 3e-4;
     c.batch = 4;
@@ -214,6 +214,7 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset) {
     c.checkpoint_every = 200;
     c.validate_every = 1000;
     c.validation_pairs = 16;
+    c.net.keypoint_refinement = true;
   } else {
     return absl::NotFoundError(absl::StrCat("unknown preset '", preset, "' (quick, default)"));
   }

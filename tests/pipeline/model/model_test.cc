@@ -502,11 +502,11 @@ TEST_F(PoseTransferRunnerTest, GivenKeypointsReplaceTheDetectedOnes) {
   }
   const Keypoints too_few = joints.topRows(3);
   EXPECT_THAT(runner->Analyze(a.train.mesh, {}, AnalysisRole::kSource, &too_few),
-              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("24 finite rows")));
+              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("has 24 joints")));
   Keypoints nan = joints;
   nan(5, 1) = std::nan("");
   EXPECT_THAT(runner->Analyze(a.train.mesh, {}, AnalysisRole::kTarget, &nan),
-              StatusIs(absl::StatusCode::kInvalidArgument));
+              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("NaN")));
 }
 
 // A few identities and pairs of each kind: enough to train and validate for some steps.
