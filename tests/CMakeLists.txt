@@ -60,6 +60,7 @@ if(POSETRANSFER_WITH_TORCH)
     SOURCES
       pipeline/eval/evaluate_test.cc
       pipeline/eval/oracle_transfer_test.cc
+      pipeline/eval/triplet_variants_test.cc
       pipeline/synth/character_test.cc
       pipeline/synth/isosurface_test.cc
       pipeline/synth/poses_test.cc

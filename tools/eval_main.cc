@@ -7,9 +7,12 @@
 //                     [--labelled_keypoints source|target|both] [--forward +z]
 //   posetransfer-eval --triplets DIR   (NN_src.obj, NN_tgt.obj, NN_gt.obj, NN_out.obj;
 //                                       without NN_out the source itself is scored)
+//   posetransfer-eval --triplets DIR --model M [--variant lowpoly|headless]
+//                     [--triplet_out DIR] [--forward +x]
 // Exit codes: 0 ok, 2 usage, 3 unreadable input, 4 output not written.
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,7 +27,9 @@
 #include "absl/strings/str_split.h"
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/common/file_io.h"
+#include "pipeline/common/status_macros.h"
 #include "pipeline/eval/evaluate.h"
+#include "pipeline/eval/triplet_variants.h"
 #include "pipeline/geometry/pose_metrics.h"
 #include "pipeline/inference/pose_transfer_runner.h"
 #include "pipeline/render/rasterizer.h"
@@ -41,6 +46,11 @@ ABSL_FLAG(std::string, triplets, "", "Score a folder of NN_src/NN_gt/NN_out OBJ 
 ABSL_FLAG(std::string, labelled_keypoints, "",
           "With --method model: source, target or both: give the model those meshes' "
           "labelled keypoints instead of detecting them (what the detector's errors cost).");
+ABSL_FLAG(std::string, variant, "",
+          "With --triplets: score a harder version of each triplet (the model's transfer, or "
+          "without --model the source itself): lowpoly "
+          "(every mesh merged on a 24-cell grid) or headless (every character without its "
+          "head).");
 ABSL_FLAG(std::string, forward, "",
           "With --method model: the axis every character faces (+z, ...); empty: estimated.");
 
@@ -116,7 +126,41 @@ pipeline::TransferMethod ModelMethod(const pipeline::PoseTransferRunner* runner,
   };
 }
 
+// The triplets NN_{src,tgt,gt}.obj of `dir` (NN = 00, 01, ...), and NN_out.obj as each
+// one's output where `outputs` (else the output is empty).
+absl::Status ReadTriplets(const std::string& dir, bool outputs,
+                          std::vector<pipeline::Triplet>* triplets,
+                          std::vector<std::optional<Vertices>>* written) {
+  for (int i = 0;; ++i) {
+    const std::string base = absl::StrCat(dir, "/", absl::StrFormat("%02d", i));
+    if (!std::filesystem::exists(base + "_src.obj")) break;
+    pipeline::Triplet t;
+    t.id = absl::StrFormat("%02d", i);
+    for (auto [suffix, mesh] : {std::pair{"_src.obj", &t.source},
+                                {"_tgt.obj", &t.target},
+                                {"_gt.obj", &t.truth}}) {
+      PT_ASSIGN_OR_RETURN(pipeline::AttributedMesh m, pipeline::ReadMeshFile(base + suffix));
+      *mesh = std::move(m.mesh);
+    }
+    std::optional<Vertices> out;
+    if (outputs && std::filesystem::exists(base + "_out.obj")) {
+      PT_ASSIGN_OR_RETURN(pipeline::AttributedMesh m, pipeline::ReadMeshFile(base + "_out.obj"));
+      out = std::move(m.mesh.V);
+    }
+    triplets->push_back(std::move(t));
+    written->push_back(std::move(out));
+  }
+  if (triplets->empty()) return absl::NotFoundError(absl::StrCat("no NN_src.obj triplets in ", dir));
+  return absl::OkStatus();
+}
+
 int ScoreTriplets(const std::string& dir, const pipeline::MeshOrientation& orientation) {
+  absl::StatusOr<pipeline::TripletVariant> variant =
+      pipeline::ParseTripletVariant(absl::GetFlag(FLAGS_variant));
+  if (!variant.ok()) {
+    std::fprintf(stderr, "--variant: %s\n", std::string(variant.status().message()).c_str());
+    return 2;
+  }
   std::unique_ptr<pipeline::PoseTransferRunner> runner;
   if (!absl::GetFlag(FLAGS_model).empty()) {
     auto loaded = LoadRunner();
@@ -126,54 +170,53 @@ int ScoreTriplets(const std::string& dir, const pipeline::MeshOrientation& orien
     }
     runner = std::move(*loaded);
   }
+  std::vector<pipeline::Triplet> triplets;
+  std::vector<std::optional<Vertices>> written;
+  // Outputs another system wrote fit the triplets as they are, not a variant.
+  absl::Status read = ReadTriplets(dir, runner == nullptr && *variant == pipeline::TripletVariant::kAsIs,
+                                   &triplets, &written);
+  if (read.ok()) read = pipeline::ApplyTripletVariant(*variant, triplets);
+  if (!read.ok()) {
+    std::fprintf(stderr, "%s\n", read.ToString().c_str());
+    return 3;
+  }
   const std::string write_dir = absl::GetFlag(FLAGS_triplet_out);
   if (!write_dir.empty()) std::filesystem::create_directories(write_dir);
   double pmd_sum = 0, cd_sum = 0;
-  int count = 0, outputs = 0;
+  int outputs = 0;
   std::printf("%-4s %10s %10s  %s\n", "id", "PMD", "CD", "scored");
-  for (int i = 0; i < 10000; ++i) {
-    const std::string id = absl::StrFormat("%02d", i);
-    const std::string src = absl::StrCat(dir, "/", id, "_src.obj");
-    if (!std::filesystem::exists(src)) break;
-    const std::string out = absl::StrCat(dir, "/", id, "_out.obj");
-    const bool has_out = runner != nullptr || std::filesystem::exists(out);
-    auto scored = pipeline::ReadMeshFile(has_out && runner == nullptr ? out : src);
-    auto truth = pipeline::ReadMeshFile(absl::StrCat(dir, "/", id, "_gt.obj"));
-    absl::Status status = !scored.ok() ? scored.status() : truth.status();
-    if (status.ok() && runner != nullptr) {
-      auto target = pipeline::ReadMeshFile(absl::StrCat(dir, "/", id, "_tgt.obj"));
-      auto result = target.ok() ? runner->Transfer(scored->mesh, target->mesh, {}, orientation)
-                                : absl::StatusOr<pipeline::RunnerResult>(target.status());
+  for (size_t i = 0; i < triplets.size(); ++i) {
+    const pipeline::Triplet& t = triplets[i];
+    // Without a model or an NN_out.obj, the source itself is scored.
+    Vertices scored = written[i].value_or(t.source.V);
+    absl::Status status;
+    if (runner != nullptr) {
+      absl::StatusOr<pipeline::RunnerResult> result = runner->Transfer(t.source, t.target, {}, orientation);
       status = result.status();
-      if (status.ok()) {
-        scored->mesh.V = result->V;
-        if (!write_dir.empty()) {
-          status = pipeline::WriteMeshFile(absl::StrCat(write_dir, "/", id, "_out.obj"),
-                                           {scored->mesh, {}});
-        }
+      if (status.ok()) scored = result->V;
+      if (status.ok() && !write_dir.empty()) {
+        status = pipeline::WriteMeshFile(absl::StrCat(write_dir, "/", t.id, "_out.obj"),
+                                         {{scored, t.source.F}, {}});
       }
     }
     absl::StatusOr<double> pmd = 0.0, cd = 0.0;
     if (status.ok()) {
-      pmd = pipeline::PointwiseMeshDistance(scored->mesh.V, truth->mesh.V);
-      cd = pipeline::ChamferDistance(scored->mesh.V, truth->mesh.V);
+      pmd = pipeline::PointwiseMeshDistance(scored, t.truth.V);
+      cd = pipeline::ChamferDistance(scored, t.truth.V);
       status = !pmd.ok() ? pmd.status() : cd.status();
     }
     if (!status.ok()) {
-      std::fprintf(stderr, "triplet %s: %s\n", id.c_str(), status.ToString().c_str());
+      std::fprintf(stderr, "triplet %s: %s\n", t.id.c_str(), status.ToString().c_str());
       return 3;
     }
-    std::printf("%-4s %10.2f %10.2f  %s\n", id.c_str(), *pmd * pipeline::kMetricReportScale,
+    const bool has_out = runner != nullptr || written[i].has_value();
+    std::printf("%-4s %10.2f %10.2f  %s\n", t.id.c_str(), *pmd * pipeline::kMetricReportScale,
                 *cd * pipeline::kMetricReportScale, has_out ? "output" : "source");
     pmd_sum += *pmd;
     cd_sum += *cd;
     outputs += has_out;
-    ++count;
   }
-  if (count == 0) {
-    std::fprintf(stderr, "no NN_src.obj triplets in %s\n", dir.c_str());
-    return 3;
-  }
+  const int count = static_cast<int>(triplets.size());
   std::printf("mean over %d triplets (%d with output): PMD %.2f  CD %.2f  (x1e-4)\n", count,
               outputs, pmd_sum / count * pipeline::kMetricReportScale,
               cd_sum / count * pipeline::kMetricReportScale);
