@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <ATen/Parallel.h>
@@ -132,10 +133,10 @@ absl::Status ReadTriplets(const std::string& dir, bool outputs,
                           std::vector<pipeline::Triplet>* triplets,
                           std::vector<std::optional<Vertices>>* written) {
   for (int i = 0;; ++i) {
-    const std::string base = absl::StrCat(dir, "/", absl::StrFormat("%02d", i));
-    if (!std::filesystem::exists(base + "_src.obj")) break;
     pipeline::Triplet t;
     t.id = absl::StrFormat("%02d", i);
+    const std::string base = absl::StrCat(dir, "/", t.id);
+    if (!std::filesystem::exists(base + "_src.obj")) break;
     for (auto [suffix, mesh] : {std::pair{"_src.obj", &t.source},
                                 {"_tgt.obj", &t.target},
                                 {"_gt.obj", &t.truth}}) {
