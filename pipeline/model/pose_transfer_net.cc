@@ -48,6 +48,20 @@ at::Tensor BoneEnds(const KinematicTree& tree, const at::Tensor& joints) {
 
 }  // namespace
 
+std::vector<int64_t> MirrorJoints(const KinematicTree& tree) {
+  std::vector<int64_t> mirror(static_cast<size_t>(tree.num_joints()));
+  for (int j = 0; j < tree.num_joints(); ++j) {
+    std::string name = tree.joint_names()[j];
+    const size_t left = name.find("left"), right = name.find("right");
+    if (left != std::string::npos) name.replace(left, 4, "right");
+    else if (right != std::string::npos) name.replace(right, 5, "left");
+    const absl::StatusOr<int> partner = tree.JointIndex(name);
+    if (!partner.ok()) return {};
+    mirror[j] = *partner;
+  }
+  return mirror;
+}
+
 at::Tensor FacingFromJoints(const KinematicTree& tree, const at::Tensor& joints) {
   at::Tensor forward;
   if (tree.JointIndex("left_hip").ok() && tree.JointIndex("right_hip").ok()) {
@@ -167,7 +181,10 @@ at::Tensor BoneDistances(const KinematicTree& tree, const at::Tensor& points,
 
 PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
                                          const PoseTransferNetOptions& options)
-    : torch::nn::Module("PoseTransferNet"), tree_(tree), options_(options) {
+    : torch::nn::Module("PoseTransferNet"),
+      tree_(tree),
+      options_(options),
+      mirror_(MirrorJoints(tree)) {
   const int64_t k = tree.num_joints();
   const int64_t l = options.local_width, g = options.global_width, h = options.hidden_width;
   facing_edges_ = register_module("facing_edges", Mlp({6, l, l}));
@@ -302,37 +319,57 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   }
   // (A detector without its own encoder reads the shared encoding of `points`.)
   const bool own_encoder = options_.keypoint_neighbours > 0;
-  const KeypointInputs in =
-      KeypointFeatures(own_encoder && samples.defined() ? at::matmul(samples, R) : aligned, m);
-  m.keypoints = keypoints.defined() ? keypoints : DetectKeypoints(in, R, m);
+  const at::Tensor detector_reads =
+      own_encoder && samples.defined() ? at::matmul(samples, R) : aligned;
+  const int64_t b = points.size(0);
+  // Outside training a symmetric detector with its own encoder also reads the mirror image
+  // (x -> -x facing +Z: left and right swap) and the two answers are averaged.
+  const bool mirrored = !keypoints.defined() && !is_training() && own_encoder && !mirror_.empty();
+  const at::Tensor flip = at::tensor({-1.0f, 1.0f, 1.0f}, points.options());
+  const KeypointInputs in = KeypointFeatures(
+      mirrored ? at::cat({detector_reads, detector_reads * flip}) : detector_reads, m);
+  if (keypoints.defined()) {
+    m.keypoints = keypoints;
+  } else {
+    auto [detected, coarse] = DetectAlignedKeypoints(in);
+    if (mirrored) {
+      const at::Tensor partner = at::tensor(mirror_, at::TensorOptions(at::kLong).device(points.device()));
+      auto average = [&](const at::Tensor& both) {
+        return (both.narrow(0, 0, b) + (both.narrow(0, b, b) * flip).index_select(1, partner)) * 0.5;
+      };
+      detected = average(detected);
+      if (coarse.defined()) coarse = average(coarse);
+    }
+    // Back to the input's orientation: rows k R^T.
+    const at::Tensor to_input = R.transpose(-1, -2);
+    m.keypoints = at::matmul(detected, to_input);
+    if (coarse.defined()) m.coarse_keypoints = at::matmul(coarse, to_input);
+  }
+  const at::Tensor detector_global = mirrored ? in.global.narrow(0, 0, b) : in.global;
   const at::Tensor relative = (m.keypoints - m.keypoints.select(1, 0).unsqueeze(1)).flatten(1);
-  m.twist = twist_head_->forward(at::cat({in.global, relative}, -1))
+  m.twist = twist_head_->forward(at::cat({detector_global, relative}, -1))
                 .view({points.size(0), tree_.num_joints(), 2});
   return m;
 }
 
-at::Tensor PoseTransferNetImpl::DetectKeypoints(const KeypointInputs& in, const at::Tensor& R,
-                                                MeshAnalysis& m) {
+std::pair<at::Tensor, at::Tensor> PoseTransferNetImpl::DetectAlignedKeypoints(
+    const KeypointInputs& in) {
   const int64_t b = in.points.size(0), n = in.points.size(1), k = tree_.num_joints();
   const at::Tensor head =
       ForwardWithMeshFeatures(keypoint_head_, {in.features, in.global}).view({b, n, k, 4});
   // Each keypoint is a soft-argmax over the points, each point voting with an offset.
-  at::Tensor keypoints = SoftVote(head, in.points.unsqueeze(2));  // (B, K, 3), facing +Z
-  // Back to the input's orientation: rows k R^T.
-  const at::Tensor to_input = R.transpose(-1, -2);
-  if (keypoint_refine_head_) {
-    m.coarse_keypoints = at::matmul(keypoints, to_input);
-    // Each point's offsets to the first stage's keypoints (B, N, 3 K), x 10 and clamped
-    // to +-2: precise near the point, a direction beyond 0.2 (canonical units).
-    const at::Tensor relation =
-        ((keypoints.detach().unsqueeze(1) - in.points.unsqueeze(2)) * 10.0).clamp(-2.0, 2.0).flatten(2);
-    // The points vote again, with offsets from the first stage's keypoints.
-    keypoints = SoftVote(
-        ForwardWithMeshFeatures(keypoint_refine_head_, {in.features, relation, in.global})
-            .view({b, n, k, 4}),
-        keypoints.unsqueeze(1));
-  }
-  return at::matmul(keypoints, to_input);
+  const at::Tensor coarse = SoftVote(head, in.points.unsqueeze(2));  // (B, K, 3)
+  if (!keypoint_refine_head_) return {coarse, at::Tensor()};
+  // Each point's offsets to the first stage's keypoints (B, N, 3 K), x 10 and clamped
+  // to +-2: precise near the point, a direction beyond 0.2 (canonical units).
+  const at::Tensor relation =
+      ((coarse.detach().unsqueeze(1) - in.points.unsqueeze(2)) * 10.0).clamp(-2.0, 2.0).flatten(2);
+  // The points vote again, with offsets from the first stage's keypoints.
+  const at::Tensor refined = SoftVote(
+      ForwardWithMeshFeatures(keypoint_refine_head_, {in.features, relation, in.global})
+          .view({b, n, k, 4}),
+      coarse.unsqueeze(1));
+  return {refined, coarse};
 }
 
 PoseTransferNetImpl::KeypointInputs PoseTransferNetImpl::KeypointFeatures(

@@ -7,6 +7,10 @@
 #ifndef POSETRANSFER_PIPELINE_MODEL_POSE_TRANSFER_NET_H_
 #define POSETRANSFER_PIPELINE_MODEL_POSE_TRANSFER_NET_H_
 
+#include <string>
+#include <utility>
+#include <vector>
+
 #include <torch/nn.h>
 
 #include "absl/status/status.h"
@@ -140,9 +144,10 @@ class PoseTransferNetImpl : public torch::nn::Module {
   // What the detector reads of points (B, N, 3) already turned to face +Z, whose shared
   // per-point encoding is in `shared`.
   KeypointInputs KeypointFeatures(const at::Tensor& aligned, const MeshAnalysis& shared);
-  // The detector's keypoints (B, K, 3) in the input's frame, from what it reads of the
-  // points turned by rows p R to face +Z; sets m.coarse_keypoints where there are two stages.
-  at::Tensor DetectKeypoints(const KeypointInputs& in, const at::Tensor& R, MeshAnalysis& m);
+  // The detector's keypoints (B, K, 3) facing +Z, from what it reads of points turned to
+  // face +Z, and the first stage's (undefined with one stage).
+  std::pair<at::Tensor, at::Tensor> DetectAlignedKeypoints(const KeypointInputs& in);
+  const std::vector<int64_t> mirror_;  // MirrorJoints(tree_)
 
   torch::nn::Sequential facing_edges_{nullptr}, facing_encoder_{nullptr}, facing_head_{nullptr};
   torch::nn::Sequential keypoint_edges_{nullptr}, keypoint_encoder_{nullptr},
@@ -151,6 +156,10 @@ class PoseTransferNetImpl : public torch::nn::Module {
       twist_head_{nullptr}, skin_head_{nullptr}, refine_head_{nullptr};
 };
 TORCH_MODULE(PoseTransferNet);
+
+/// The mirror partner of each joint of `tree` (its name with "left" and "right" swapped;
+/// itself when its name has neither), or empty when some partner is missing.
+std::vector<int64_t> MirrorJoints(const KinematicTree& tree);
 
 /// (cos, sin) (B, 2) of the yaw about +Y that turns +Z onto the facing of joints
 /// (B, K, 3) of `tree`: humanoids face (left_hip - right_hip) x Y, quadrupeds face

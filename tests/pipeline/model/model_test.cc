@@ -302,8 +302,67 @@ TEST(PoseTransferNet, GivenFacingSkipsTheEstimateOutsideTraining) {
   const MeshAnalysis trained = net->Analyze(points, facing);
   ASSERT_TRUE(trained.facing_logits.defined());
   EXPECT_EQ(trained.facing_logits.size(1), kFacingBins);
-  // The detector reads the same turned points either way.
-  EXPECT_LT((trained.keypoints - given.keypoints).abs().max().item<double>(), 1e-5);
+  // (That the detector reads the same turned points either way:
+  // DetectorAveragesItsMirrorImageOutsideTraining.)
+}
+
+TEST(PoseTransferNet, MirrorJointsSwapLeftAndRight) {
+  const KinematicTree& humanoid = Humanoid24Tree();
+  const std::vector<int64_t> mirror = MirrorJoints(humanoid);
+  ASSERT_EQ(mirror.size(), static_cast<size_t>(humanoid.num_joints()));
+  EXPECT_EQ(mirror[*humanoid.JointIndex("left_hip")], *humanoid.JointIndex("right_hip"));
+  EXPECT_EQ(mirror[*humanoid.JointIndex("right_hand")], *humanoid.JointIndex("left_hand"));
+  EXPECT_EQ(mirror[*humanoid.JointIndex("pelvis")], *humanoid.JointIndex("pelvis"));
+  for (int j = 0; j < humanoid.num_joints(); ++j) EXPECT_EQ(mirror[mirror[j]], j);
+  const KinematicTree& quadruped = Quadruped26Tree();
+  EXPECT_EQ(MirrorJoints(quadruped)[*quadruped.JointIndex("back_left_paw")],
+            *quadruped.JointIndex("back_right_paw"));
+  // A left without a right: no mirror.
+  const absl::StatusOr<KinematicTree> lopsided =
+      KinematicTree::Create("lopsided", {"root", "left_arm"}, {KinematicTree::kNone, 0},
+                            {1, KinematicTree::kNone});
+  ASSERT_TRUE(lopsided.ok()) << lopsided.status();
+  EXPECT_TRUE(MirrorJoints(*lopsided).empty());
+}
+
+// Outside training the detector's keypoints (both stages) are the mean of what it detects
+// on the points and on their mirror image across the plane it faces along (left and right
+// swapped back), each as training detects it with the same given facing. So the mirror
+// image of a mesh gets the mirror image of its keypoints.
+TEST(PoseTransferNet, DetectorAveragesItsMirrorImageOutsideTraining) {
+  PoseTransferNetOptions options{16, 32, 32};
+  options.facing_points = 32;
+  options.keypoint_refinement = true;
+  PoseTransferNet net(Humanoid24Tree(), options);
+  torch::NoGradGuard no_grad;
+  {  // Give the second stage a correction of its own.
+    auto last = net->named_modules()["keypoint_refine_head"]->as<torch::nn::Sequential>();
+    at::manual_seed(5);
+    last->ptr<torch::nn::LinearImpl>(last->size() - 1)->weight.normal_(0.0, 0.05);
+  }
+  const at::Tensor points = at::rand({1, 200, 3}) - 0.5;
+  const at::Tensor facing = at::tensor({0.6f, 0.8f}).view({1, 2});
+  // The reflection x -> -x of the frame facing +Z, in the input's frame: R F R^T.
+  const at::Tensor R = YawRotation(facing)[0];
+  const at::Tensor reflect = at::matmul(R * at::tensor({-1.0f, 1.0f, 1.0f}).view({1, 3}), R.t());
+  const at::Tensor mirrored = at::matmul(points, reflect);
+  const std::vector<int64_t> partners = MirrorJoints(net->tree());
+  const at::Tensor partner = at::tensor(partners);
+  auto unmirror = [&](const at::Tensor& k) { return at::matmul(k, reflect).index_select(1, partner); };
+
+  net->train();
+  const MeshAnalysis a = net->Analyze(points, facing);
+  const MeshAnalysis b = net->Analyze(mirrored, facing);
+  net->eval();
+  const MeshAnalysis both = net->Analyze(points, facing);
+  const MeshAnalysis both_mirrored = net->Analyze(mirrored, facing);
+  EXPECT_GT((a.keypoints - unmirror(b.keypoints)).abs().max().item<double>(), 1e-3);
+  EXPECT_LT((both.keypoints - (a.keypoints + unmirror(b.keypoints)) * 0.5).abs().max().item<double>(), 1e-5);
+  EXPECT_LT((both.coarse_keypoints - (a.coarse_keypoints + unmirror(b.coarse_keypoints)) * 0.5)
+                .abs().max().item<double>(),
+            1e-5);
+  EXPECT_GT((both.keypoints - both.coarse_keypoints).abs().max().item<double>(), 1e-4);
+  EXPECT_LT((both.keypoints - unmirror(both_mirrored.keypoints)).abs().max().item<double>(), 1e-5);
 }
 
 TEST(Losses, CenteredErrorIgnoresTranslationOnly) {
