@@ -64,6 +64,9 @@ ABSL_FLAG(double, spike_factor, -1,
 ABSL_FLAG(double, skin_weight, -1, "Override the skinning loss weight (ablations: 0).");
 ABSL_FLAG(double, cycle_weight, -1, "Override the cycle loss weight (ablations: 0).");
 ABSL_FLAG(double, self_weight, -1, "Override the self-reconstruction loss weight.");
+ABSL_FLAG(double, facing_weight, -1,
+          "Override the facing loss weight (0 in a fine-tune with --init_from: the facing "
+          "network stays as it was, but for AdamW's weight decay).");
 ABSL_FLAG(int, world_size, 1, "Data-parallel ranks (or WORLD_SIZE).");
 ABSL_FLAG(int, rank, 0, "This process's rank (or RANK).");
 ABSL_FLAG(std::string, master_addr, "127.0.0.1", "Rank 0's address (or MASTER_ADDR).");
@@ -153,6 +156,7 @@ int main(int argc, char** argv) {
   for (auto [flag, value] : {std::pair{&FLAGS_skin_weight, &config->loss.skin},
                              {&FLAGS_cycle_weight, &config->loss.cycle},
                              {&FLAGS_self_weight, &config->loss.self},
+                             {&FLAGS_facing_weight, &config->loss.facing},
                              {&FLAGS_learning_rate, &config->learning_rate},
                              {&FLAGS_whole_learning_rate, &config->whole_learning_rate},
                              {&FLAGS_spike_factor, &config->spike_factor}}) {

@@ -270,6 +270,7 @@ std::string TrainCommand(const TrainConfig& config) {
   add("skin_weight", config.loss.skin, preset->loss.skin);
   add("cycle_weight", config.loss.cycle, preset->loss.cycle);
   add("self_weight", config.loss.self, preset->loss.self);
+  add("facing_weight", config.loss.facing, preset->loss.facing);
   return command;
 }
 

@@ -607,10 +607,11 @@ TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
   config.name = "q";
   config.net.keypoint_refinement = !config.net.keypoint_refinement;
   config.init_from = "models/humanoid/1";
+  config.loss.facing = 0;
   EXPECT_EQ(TrainCommand(config),
             absl::StrCat("posetransfer-train --preset default --data d --species humanoid --name q --seed 1 "
                          "--keypoint_refinement ", config.net.keypoint_refinement ? 1 : 0,
-                         " --init_from models/humanoid/1"));
+                         " --init_from models/humanoid/1 --facing_weight 0"));
 }
 
 // --init_from copies the parameters a published version shares with the new network and
