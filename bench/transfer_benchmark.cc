@@ -36,8 +36,10 @@ const Fixture* Load() {
     } else {
       model = absl::StrCat(root, "/models/humanoid/", HighestModelVersion(root + "/models", "humanoid"));
     }
-    std::fprintf(stderr, "transfer_benchmark: %s\n", model.c_str());
-    auto runner = PoseTransferRunner::Load(model, {.threads = 2});
+    // POSETRANSFER_MIRROR_KEYPOINTS=1: RunnerOptions::mirror_keypoints.
+    const bool mirror = std::getenv("POSETRANSFER_MIRROR_KEYPOINTS") != nullptr;
+    std::fprintf(stderr, "transfer_benchmark: %s%s\n", model.c_str(), mirror ? ", mirror_keypoints" : "");
+    auto runner = PoseTransferRunner::Load(model, {.threads = 2, .mirror_keypoints = mirror});
     // The 6,710-vertex sample as both source and target.
     auto s = ReadMeshFile(root + "/samples/humanoid_tgt.obj");
     auto t = ReadMeshFile(root + "/samples/humanoid_tgt.obj");

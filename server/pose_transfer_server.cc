@@ -78,6 +78,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferServer>> PoseTransferServer::Start(
                        ? options.torch_threads
                        : std::max(1, pipeline::UsableCpuCount() / options.worker_threads);
   runner.limits.max_vertices = options.limits.max_vertices;
+  runner.mirror_keypoints = options.mirror_keypoints;
   ModelManagerOptions m;
   m.root = options.model_root;
   m.policy = options.policy;

@@ -32,6 +32,8 @@ struct ServerOptions {
   /// LibTorch intra-op threads per transfer (0 = UsableCpuCount() / workers: the CPUs the
   /// affinity mask and cgroup quota allow, not the host's).
   int torch_threads = 0;
+  /// pipeline::RunnerOptions::mirror_keypoints for every model.
+  bool mirror_keypoints = false;
   /// Source analyses kept (0 disables the cache).
   size_t analysis_cache_entries = 64;
   /// "host:port" of /metrics, or "" for none.

@@ -20,6 +20,9 @@ ABSL_FLAG(int, worker_threads, 2, "threads running transfers");
 ABSL_FLAG(int, queue_depth, 16, "admitted calls that may wait for a worker");
 ABSL_FLAG(int, torch_threads, 0,
           "LibTorch threads (0 = usable CPUs / workers; usable: the affinity mask and cgroup CPU quota)");
+ABSL_FLAG(bool, mirror_keypoints, false,
+          "the keypoint detector also reads each mesh's mirror image and averages both answers "
+          "(more accurate keypoints, about 15 ms more per 7k-vertex mesh)");
 ABSL_FLAG(int, cache_entries, 64, "source analyses kept for repeated sources (0 = off)");
 ABSL_FLAG(std::string, metrics_address, "", "host:port for Prometheus /metrics ('' = off)");
 ABSL_FLAG(double, drain_seconds, 10.0, "on SIGTERM, how long in-flight calls may finish");
@@ -56,6 +59,7 @@ int Run() {
   o.worker_threads = absl::GetFlag(FLAGS_worker_threads);
   o.queue_depth = absl::GetFlag(FLAGS_queue_depth);
   o.torch_threads = absl::GetFlag(FLAGS_torch_threads);
+  o.mirror_keypoints = absl::GetFlag(FLAGS_mirror_keypoints);
   o.analysis_cache_entries = static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_cache_entries)));
   o.metrics_address = absl::GetFlag(FLAGS_metrics_address);
   o.log_requests = absl::GetFlag(FLAGS_log_requests);

@@ -52,6 +52,9 @@ ABSL_FLAG(std::string, variant, "",
           "without --model the source itself): lowpoly "
           "(every mesh merged on a 24-cell grid) or headless (every character without its "
           "head).");
+ABSL_FLAG(bool, mirror_keypoints, false,
+          "The detector also reads each mesh's mirror image and averages both answers "
+          "(more accurate; a second detector pass per mesh).");
 ABSL_FLAG(std::string, forward, "",
           "With --method model: the axis every character faces (+z, ...); empty: estimated.");
 
@@ -86,7 +89,8 @@ absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
   if (absl::GetFlag(FLAGS_model).empty()) {
     return absl::InvalidArgumentError("--model DIR (a model version directory) is needed");
   }
-  return pipeline::PoseTransferRunner::Load(absl::GetFlag(FLAGS_model), {});
+  return pipeline::PoseTransferRunner::Load(
+      absl::GetFlag(FLAGS_model), {.mirror_keypoints = absl::GetFlag(FLAGS_mirror_keypoints)});
 }
 
 // Which meshes' labelled keypoints the model is given (--labelled_keypoints).

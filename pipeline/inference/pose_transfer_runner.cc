@@ -184,6 +184,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   auto state = std::make_unique<State>();
   state->options = options;
   PT_ASSIGN_OR_RETURN(state->model, LoadModelVersion(directory));
+  state->model.net->set_mirror_keypoints(options.mirror_keypoints);
   state->joint_names = state->model.net->tree().joint_names();
   state->joint_parents = state->model.net->tree().parents();
   at::set_num_threads(options.threads > 0 ? options.threads : UsableCpuCount());

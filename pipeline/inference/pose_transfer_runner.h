@@ -26,6 +26,10 @@ struct RunnerOptions {
   int threads = 0;
   /// Meshes larger than this are refused (ResourceExhausted).
   MeshLimits limits;
+  /// The keypoint detector also reads each mesh's mirror image and averages both answers
+  /// (PoseTransferNetImpl::set_mirror_keypoints): more accurate, and a second detector
+  /// pass per mesh (see the README for both).
+  bool mirror_keypoints = false;
 };
 
 struct TransferOptions {

@@ -140,10 +140,13 @@ at::Tensor EvenlySpaced(const at::Tensor& points, int64_t count) {
   return points.index_select(1, at::linspace(0, n - 1, count, points.options()).to(at::kLong));
 }
 
-at::Tensor EdgeInputs(const at::Tensor& points, int64_t k) {
+at::Tensor EdgeInputs(const at::Tensor& points, int64_t k, at::Tensor* neighbours) {
   const int64_t b = points.size(0), m = points.size(1);
   k = std::min<int64_t>(k, m - 1);
-  const at::Tensor offsets = NeighbourOffsets(points, NearestNeighbours(points, k));  // (B, M, k, 3)
+  at::Tensor found;
+  if (neighbours == nullptr) neighbours = &found;
+  if (!neighbours->defined()) *neighbours = NearestNeighbours(points, k);
+  const at::Tensor offsets = NeighbourOffsets(points, *neighbours);  // (B, M, k, 3)
   return at::cat({points.unsqueeze(2).expand({b, m, k, 3}), offsets * 10.0}, -1);
 }
 
@@ -321,33 +324,36 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   const bool own_encoder = options_.keypoint_neighbours > 0;
   const at::Tensor detector_reads =
       own_encoder && samples.defined() ? at::matmul(samples, R) : aligned;
-  const int64_t b = points.size(0);
-  // Outside training a symmetric detector with its own encoder also reads the mirror image
-  // (x -> -x facing +Z: left and right swap) and the two answers are averaged.
-  const bool mirrored = !keypoints.defined() && !is_training() && own_encoder && !mirror_.empty();
-  const at::Tensor flip = at::tensor({-1.0f, 1.0f, 1.0f}, points.options());
-  const KeypointInputs in = KeypointFeatures(
-      mirrored ? at::cat({detector_reads, detector_reads * flip}) : detector_reads, m);
+  // Outside training, where asked, a symmetric detector with its own encoder also reads the mirror image
+  // (x -> -x facing +Z: left and right swap) and the two answers are averaged. The two
+  // run one after the other (as one batch of two they took three times as long), and the
+  // mirror image has the same nearest neighbours.
+  const bool mirrored =
+      mirror_keypoints_ && !keypoints.defined() && !is_training() && own_encoder && !mirror_.empty();
+  const KeypointInputs in = KeypointFeatures(detector_reads, m);
   if (keypoints.defined()) {
     m.keypoints = keypoints;
   } else {
     auto [detected, coarse] = DetectAlignedKeypoints(in);
     if (mirrored) {
-      const at::Tensor partner = at::tensor(mirror_, at::TensorOptions(at::kLong).device(points.device()));
-      auto average = [&](const at::Tensor& both) {
-        return (both.narrow(0, 0, b) + (both.narrow(0, b, b) * flip).index_select(1, partner)) * 0.5;
+      const at::Tensor flip = at::tensor({-1.0f, 1.0f, 1.0f}, points.options());
+      const at::Tensor partner =
+          at::tensor(mirror_, at::TensorOptions(at::kLong).device(points.device()));
+      const auto [seen, seen_coarse] =
+          DetectAlignedKeypoints(KeypointFeatures(detector_reads * flip, m, in.neighbours));
+      auto average = [&](const at::Tensor& plain, const at::Tensor& of_mirror) {
+        return (plain + (of_mirror * flip).index_select(1, partner)) * 0.5;
       };
-      detected = average(detected);
-      if (coarse.defined()) coarse = average(coarse);
+      detected = average(detected, seen);
+      if (coarse.defined()) coarse = average(coarse, seen_coarse);
     }
     // Back to the input's orientation: rows k R^T.
     const at::Tensor to_input = R.transpose(-1, -2);
     m.keypoints = at::matmul(detected, to_input);
     if (coarse.defined()) m.coarse_keypoints = at::matmul(coarse, to_input);
   }
-  const at::Tensor detector_global = mirrored ? in.global.narrow(0, 0, b) : in.global;
   const at::Tensor relative = (m.keypoints - m.keypoints.select(1, 0).unsqueeze(1)).flatten(1);
-  m.twist = twist_head_->forward(at::cat({detector_global, relative}, -1))
+  m.twist = twist_head_->forward(at::cat({in.global, relative}, -1))
                 .view({points.size(0), tree_.num_joints(), 2});
   return m;
 }
@@ -373,13 +379,14 @@ std::pair<at::Tensor, at::Tensor> PoseTransferNetImpl::DetectAlignedKeypoints(
 }
 
 PoseTransferNetImpl::KeypointInputs PoseTransferNetImpl::KeypointFeatures(
-    const at::Tensor& aligned, const MeshAnalysis& shared) {
+    const at::Tensor& aligned, const MeshAnalysis& shared, const at::Tensor& neighbours) {
   if (options_.keypoint_neighbours == 0) return {aligned, shared.local, shared.global};
   const at::Tensor p = EvenlySpaced(aligned, kKeypointPoints);
-  const at::Tensor edges =
-      std::get<0>(keypoint_edges_->forward(EdgeInputs(p, options_.keypoint_neighbours)).max(2));
+  at::Tensor found = neighbours;
+  const at::Tensor edges = std::get<0>(
+      keypoint_edges_->forward(EdgeInputs(p, options_.keypoint_neighbours, &found)).max(2));
   const at::Tensor global = std::get<0>(keypoint_encoder_->forward(at::cat({p, edges}, -1)).max(1));
-  return {p, edges, global};
+  return {p, edges, global, found};
 }
 
 at::Tensor PoseTransferNetImpl::Skin(const MeshAnalysis& mesh) {

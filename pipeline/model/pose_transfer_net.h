@@ -130,6 +130,12 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// of `source`; the last layer starts at zero, so an untrained refiner is the identity.
   at::Tensor Refine(const MeshAnalysis& source, const at::Tensor& coarse);
 
+  /// Outside training the detector (with its own encoder, on a tree with MirrorJoints) also
+  /// reads the mirror image of the points turned to face +Z (x -> -x) and averages both
+  /// answers, left and right swapped back: more accurate keypoints for a second detector
+  /// pass. Off by default; not part of the checkpoint. Set before sharing the module.
+  void set_mirror_keypoints(bool on) { mirror_keypoints_ = on; }
+
   const KinematicTree& tree() const { return tree_; }
   const PoseTransferNetOptions& options() const { return options_; }
 
@@ -140,14 +146,19 @@ class PoseTransferNetImpl : public torch::nn::Module {
     at::Tensor points;    // (B, M, 3) the voters
     at::Tensor features;  // (B, M, local_width) per voter
     at::Tensor global;    // (B, global_width)
+    at::Tensor neighbours;  // (B, M, k) each voter's nearest others (undefined without
+                            // the detector's own encoder)
   };
   // What the detector reads of points (B, N, 3) already turned to face +Z, whose shared
-  // per-point encoding is in `shared`.
-  KeypointInputs KeypointFeatures(const at::Tensor& aligned, const MeshAnalysis& shared);
+  // per-point encoding is in `shared`; `neighbours`, when defined, are those of the
+  // voters (e.g. from the mirror image's KeypointInputs).
+  KeypointInputs KeypointFeatures(const at::Tensor& aligned, const MeshAnalysis& shared,
+                                  const at::Tensor& neighbours = at::Tensor());
   // The detector's keypoints (B, K, 3) facing +Z, from what it reads of points turned to
   // face +Z, and the first stage's (undefined with one stage).
   std::pair<at::Tensor, at::Tensor> DetectAlignedKeypoints(const KeypointInputs& in);
   const std::vector<int64_t> mirror_;  // MirrorJoints(tree_)
+  bool mirror_keypoints_ = false;
 
   torch::nn::Sequential facing_edges_{nullptr}, facing_encoder_{nullptr}, facing_head_{nullptr};
   torch::nn::Sequential keypoint_edges_{nullptr}, keypoint_encoder_{nullptr},
@@ -185,8 +196,9 @@ at::Tensor NearestNeighbours(const at::Tensor& points, int64_t k);
 at::Tensor EvenlySpaced(const at::Tensor& points, int64_t count);
 
 /// Edge inputs (B, N, k, 6) of points (B, N, 3): each point with 10 x the offset to each of
-/// its min(k, N - 1) nearest neighbours.
-at::Tensor EdgeInputs(const at::Tensor& points, int64_t k);
+/// its min(k, N - 1) nearest neighbours. `neighbours`, when given, supplies their indices
+/// (B, N, k) if defined, or receives them (NearestNeighbours) if not.
+at::Tensor EdgeInputs(const at::Tensor& points, int64_t k, at::Tensor* neighbours = nullptr);
 
 /// Offsets (B, N, k, 3) from each point of `points` (B, N, 3) to its `neighbours`
 /// (B, N, k indices, e.g. from NearestNeighbours).

@@ -302,8 +302,8 @@ TEST(PoseTransferNet, GivenFacingSkipsTheEstimateOutsideTraining) {
   const MeshAnalysis trained = net->Analyze(points, facing);
   ASSERT_TRUE(trained.facing_logits.defined());
   EXPECT_EQ(trained.facing_logits.size(1), kFacingBins);
-  // (That the detector reads the same turned points either way:
-  // DetectorAveragesItsMirrorImageOutsideTraining.)
+  // The detector reads the same turned points either way.
+  EXPECT_LT((trained.keypoints - given.keypoints).abs().max().item<double>(), 1e-5);
 }
 
 TEST(PoseTransferNet, MirrorJointsSwapLeftAndRight) {
@@ -325,15 +325,16 @@ TEST(PoseTransferNet, MirrorJointsSwapLeftAndRight) {
   EXPECT_TRUE(MirrorJoints(*lopsided).empty());
 }
 
-// Outside training the detector's keypoints (both stages) are the mean of what it detects
-// on the points and on their mirror image across the plane it faces along (left and right
-// swapped back), each as training detects it with the same given facing. So the mirror
-// image of a mesh gets the mirror image of its keypoints.
+// With mirror_keypoints, outside training the detector's keypoints (both stages) are the
+// mean of what it detects on the points and on their mirror image across the plane it
+// faces along (left and right swapped back), each as training detects it with the same
+// given facing. So the mirror image of a mesh gets the mirror image of its keypoints.
 TEST(PoseTransferNet, DetectorAveragesItsMirrorImageOutsideTraining) {
   PoseTransferNetOptions options{16, 32, 32};
   options.facing_points = 32;
   options.keypoint_refinement = true;
   PoseTransferNet net(Humanoid24Tree(), options);
+  net->set_mirror_keypoints(true);
   torch::NoGradGuard no_grad;
   {  // Give the second stage a correction of its own.
     auto last = net->named_modules()["keypoint_refine_head"]->as<torch::nn::Sequential>();
@@ -363,6 +364,9 @@ TEST(PoseTransferNet, DetectorAveragesItsMirrorImageOutsideTraining) {
             1e-5);
   EXPECT_GT((both.keypoints - both.coarse_keypoints).abs().max().item<double>(), 1e-4);
   EXPECT_LT((both.keypoints - unmirror(both_mirrored.keypoints)).abs().max().item<double>(), 1e-5);
+  // Off (the default), eval detects as training does.
+  net->set_mirror_keypoints(false);
+  EXPECT_LT((net->Analyze(points, facing).keypoints - a.keypoints).abs().max().item<double>(), 1e-5);
 }
 
 TEST(Losses, CenteredErrorIgnoresTranslationOnly) {
