@@ -324,12 +324,13 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   const bool own_encoder = options_.keypoint_neighbours > 0;
   const at::Tensor detector_reads =
       own_encoder && samples.defined() ? at::matmul(samples, R) : aligned;
-  // Outside training, where asked, a symmetric detector with its own encoder also reads the mirror image
-  // (x -> -x facing +Z: left and right swap) and the two answers are averaged. The two
-  // run one after the other (as one batch of two they took three times as long), and the
-  // mirror image has the same nearest neighbours.
+  // With mirror_keypoints_, outside training, a symmetric detector with its own encoder
+  // also reads the mirror image (x -> -x facing +Z: left and right swap) and the two
+  // answers are averaged. The two run one after the other (as one batch of two they took
+  // three times as long), and the mirror image has the same nearest neighbours.
   const bool mirrored =
-      mirror_keypoints_ && !keypoints.defined() && !is_training() && own_encoder && !mirror_.empty();
+      mirror_keypoints_ && !keypoints.defined() && !is_training() && own_encoder &&
+      !mirror_.empty();
   const KeypointInputs in = KeypointFeatures(detector_reads, m);
   if (keypoints.defined()) {
     m.keypoints = keypoints;

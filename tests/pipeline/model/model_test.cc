@@ -349,7 +349,10 @@ TEST(PoseTransferNet, DetectorAveragesItsMirrorImageOutsideTraining) {
   const at::Tensor mirrored = at::matmul(points, reflect);
   const std::vector<int64_t> partners = MirrorJoints(net->tree());
   const at::Tensor partner = at::tensor(partners);
-  auto unmirror = [&](const at::Tensor& k) { return at::matmul(k, reflect).index_select(1, partner); };
+  auto unmirror = [&](const at::Tensor& k) {
+    return at::matmul(k, reflect).index_select(1, partner);
+  };
+  auto largest = [](const at::Tensor& t) { return t.abs().max().item<double>(); };
 
   net->train();
   const MeshAnalysis a = net->Analyze(points, facing);
@@ -357,16 +360,15 @@ TEST(PoseTransferNet, DetectorAveragesItsMirrorImageOutsideTraining) {
   net->eval();
   const MeshAnalysis both = net->Analyze(points, facing);
   const MeshAnalysis both_mirrored = net->Analyze(mirrored, facing);
-  EXPECT_GT((a.keypoints - unmirror(b.keypoints)).abs().max().item<double>(), 1e-3);
-  EXPECT_LT((both.keypoints - (a.keypoints + unmirror(b.keypoints)) * 0.5).abs().max().item<double>(), 1e-5);
-  EXPECT_LT((both.coarse_keypoints - (a.coarse_keypoints + unmirror(b.coarse_keypoints)) * 0.5)
-                .abs().max().item<double>(),
+  EXPECT_GT(largest(a.keypoints - unmirror(b.keypoints)), 1e-3);
+  EXPECT_LT(largest(both.keypoints - (a.keypoints + unmirror(b.keypoints)) * 0.5), 1e-5);
+  EXPECT_LT(largest(both.coarse_keypoints - (a.coarse_keypoints + unmirror(b.coarse_keypoints)) * 0.5),
             1e-5);
-  EXPECT_GT((both.keypoints - both.coarse_keypoints).abs().max().item<double>(), 1e-4);
-  EXPECT_LT((both.keypoints - unmirror(both_mirrored.keypoints)).abs().max().item<double>(), 1e-5);
+  EXPECT_GT(largest(both.keypoints - both.coarse_keypoints), 1e-4);
+  EXPECT_LT(largest(both.keypoints - unmirror(both_mirrored.keypoints)), 1e-5);
   // Off (the default), eval detects as training does.
   net->set_mirror_keypoints(false);
-  EXPECT_LT((net->Analyze(points, facing).keypoints - a.keypoints).abs().max().item<double>(), 1e-5);
+  EXPECT_LT(largest(net->Analyze(points, facing).keypoints - a.keypoints), 1e-5);
 }
 
 TEST(Losses, CenteredErrorIgnoresTranslationOnly) {
