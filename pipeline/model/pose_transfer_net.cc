@@ -328,15 +328,12 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   // also reads the mirror image (x -> -x facing +Z: left and right swap) and the two
   // answers are averaged. The two run one after the other (as one batch of two they took
   // three times as long), and the mirror image has the same nearest neighbours.
-  const bool mirrored =
-      mirror_keypoints_ && !keypoints.defined() && !is_training() && own_encoder &&
-      !mirror_.empty();
   const KeypointInputs in = KeypointFeatures(detector_reads, m);
   if (keypoints.defined()) {
     m.keypoints = keypoints;
   } else {
     auto [detected, coarse] = DetectAlignedKeypoints(in);
-    if (mirrored) {
+    if (mirror_keypoints_ && !is_training() && own_encoder && !mirror_.empty()) {
       const at::Tensor flip = at::tensor({-1.0f, 1.0f, 1.0f}, points.options());
       const at::Tensor partner =
           at::tensor(mirror_, at::TensorOptions(at::kLong).device(points.device()));
