@@ -50,6 +50,9 @@ ABSL_FLAG(std::string, init_from, "",
 ABSL_FLAG(double, max_tilt, -1,
           "Tilt each training mesh about a random horizontal axis by up to this many degrees "
           "(bodies lying, swimming, crawling); 0 = upright.");
+ABSL_FLAG(double, head_cut, -1,
+          "Share of training identities read without their head (characters without one); "
+          "0 = none.");
 ABSL_FLAG(double, surface_fraction, -1,
           "Override the share of training identities sampled on their surface instead of as "
           "a vertex subset.");
@@ -149,6 +152,7 @@ int main(int argc, char** argv) {
   }
   config->init_from = absl::GetFlag(FLAGS_init_from);
   if (absl::GetFlag(FLAGS_max_tilt) >= 0) config->augment.max_tilt_degrees = absl::GetFlag(FLAGS_max_tilt);
+  if (absl::GetFlag(FLAGS_head_cut) >= 0) config->augment.head_cut = absl::GetFlag(FLAGS_head_cut);
   if (absl::GetFlag(FLAGS_facing_neighbours) > 0) {
     config->net.facing_neighbours = absl::GetFlag(FLAGS_facing_neighbours);
   }

@@ -133,6 +133,9 @@ absl::Status TrainConfig::Validate() const {
   if (!(augment.max_tilt_degrees >= 0 && augment.max_tilt_degrees <= 180)) {
     return absl::InvalidArgumentError("max_tilt must be in [0, 180] degrees");
   }
+  if (!(augment.head_cut >= 0 && augment.head_cut <= 1)) {
+    return absl::InvalidArgumentError("head_cut must be in [0, 1]");
+  }
   if (min_points != 0 && (min_points < 16 || min_points > points)) {
     return absl::InvalidArgumentError("min_points must be 0 or in [16, points]");
   }
@@ -183,6 +186,7 @@ std::string TrainConfig::ToJson() const {
                         {"surface_fraction", augment.surface_fraction}}}};
   // Only when set: configurations (and checkpoints) made before the option stay equal.
   if (augment.max_tilt_degrees > 0) j["augment"]["max_tilt_degrees"] = augment.max_tilt_degrees;
+  if (augment.head_cut > 0) j["augment"]["head_cut"] = augment.head_cut;
   if (net.keypoint_refinement) j["network"]["keypoint_refinement"] = true;
   if (!init_from.empty()) j["init_from"] = init_from;
   return j.dump();
@@ -267,6 +271,7 @@ std::string TrainCommand(const TrainConfig& config) {
   if (!config.init_from.empty()) absl::StrAppend(&command, " --init_from ", config.init_from);
   add("surface_fraction", config.augment.surface_fraction, preset->augment.surface_fraction);
   add("max_tilt", config.augment.max_tilt_degrees, preset->augment.max_tilt_degrees);
+  add("head_cut", config.augment.head_cut, preset->augment.head_cut);
   add("skin_weight", config.loss.skin, preset->loss.skin);
   add("cycle_weight", config.loss.cycle, preset->loss.cycle);
   add("self_weight", config.loss.self, preset->loss.self);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <numeric>
 
 #include <ATen/ATen.h>
@@ -14,6 +15,7 @@
 #include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/geometry/surface_samples.h"
 #include "pipeline/kinematics/tensor_convert.h"
+#include "pipeline/skeleton/standard_trees.h"
 
 namespace posetransfer::pipeline {
 namespace {
@@ -22,19 +24,74 @@ namespace fs = std::filesystem;
 
 at::Tensor ToTensor(const Eigen::MatrixXf& m) { return MatrixToTensor(m).to(at::kFloat); }
 
-// `count` distinct indices into `num_vertices` (with replacement when there are fewer).
-std::vector<int> RandomVertexSubset(int64_t num_vertices, int count, std::mt19937_64& rng) {
+// `count` distinct entries of `candidates` (with replacement when there are fewer).
+std::vector<int> RandomSubset(std::vector<int> candidates, int count, std::mt19937_64& rng) {
   std::vector<int> subset(static_cast<size_t>(count));
-  if (num_vertices >= count) {
-    std::vector<int> all(static_cast<size_t>(num_vertices));
-    std::iota(all.begin(), all.end(), 0);
-    std::shuffle(all.begin(), all.end(), rng);
-    std::copy(all.begin(), all.begin() + count, subset.begin());
+  if (candidates.size() >= static_cast<size_t>(count)) {
+    std::shuffle(candidates.begin(), candidates.end(), rng);
+    std::copy(candidates.begin(), candidates.begin() + count, subset.begin());
   } else {
-    std::uniform_int_distribution<int> pick(0, static_cast<int>(num_vertices) - 1);
-    for (int& s : subset) s = pick(rng);
+    std::uniform_int_distribution<int> pick(0, static_cast<int>(candidates.size()) - 1);
+    for (int& s : subset) s = candidates[static_cast<size_t>(pick(rng))];
   }
   return subset;
+}
+
+std::vector<int> Iota(int64_t n) {
+  std::vector<int> all(static_cast<size_t>(n));
+  std::iota(all.begin(), all.end(), 0);
+  return all;
+}
+
+// The tree called `tree_name` (one of StandardTree's) and its "neck" and "head" joints;
+// head is -1 when either is missing.
+struct HeadOfTree {
+  const KinematicTree* tree = nullptr;
+  int neck = -1, head = -1;
+};
+HeadOfTree FindHead(const std::string& tree_name) {
+  const absl::StatusOr<const KinematicTree*> tree = StandardTree(tree_name);
+  if (!tree.ok()) return {};
+  const absl::StatusOr<int> neck = (*tree)->JointIndex("neck"), head = (*tree)->JointIndex("head");
+  if (!neck.ok() || !head.ok()) return {};
+  return {*tree, *neck, *head};
+}
+
+// Indices of the `points` (#P by 3) outside the head of the body with joints
+// `keypoints` (K by 3, same frame and units) of `tree` (see AugmentOptions::head_cut):
+// a point is in the head when its nearest bone (parent -> joint segment) ends at `head`
+// or a joint below it, and it lies past the plane across neck -> head at `fraction` of
+// that bone's length.
+std::vector<int> OutsideHead(const Vertices& points, const Keypoints& keypoints,
+                             const KinematicTree& tree, int neck, int head, double fraction) {
+  const std::vector<int>& parents = tree.parents();
+  const int k = tree.num_joints();
+  std::vector<bool> in_head(static_cast<size_t>(k), false);
+  for (int j = 0; j < k; ++j) in_head[j] = j == head || (parents[j] >= 0 && in_head[parents[j]]);
+  const Eigen::RowVector3d base = keypoints.row(neck);
+  const Eigen::RowVector3d axis = keypoints.row(head) - base;
+  const double length_sq = std::max(axis.squaredNorm(), 1e-12);
+  std::vector<int> kept;
+  for (int64_t i = 0; i < points.rows(); ++i) {
+    const Eigen::RowVector3d p = points.row(i).cast<double>();
+    if ((p - base).dot(axis) <= fraction * length_sq) {
+      kept.push_back(static_cast<int>(i));
+      continue;
+    }
+    double best = std::numeric_limits<double>::infinity();
+    bool nearest_in_head = false;
+    for (int j = 1; j < k; ++j) {
+      const Eigen::RowVector3d a = keypoints.row(parents[j]), ab = keypoints.row(j) - a;
+      const double t = std::clamp((p - a).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
+      const double d = (p - a - t * ab).squaredNorm();
+      if (d < best) {
+        best = d;
+        nearest_in_head = in_head[j];
+      }
+    }
+    if (!nearest_in_head) kept.push_back(static_cast<int>(i));
+  }
+  return kept;
 }
 
 }  // namespace
@@ -87,6 +144,7 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::normal_distribution<float> gauss(0.0f, 1.0f);
   const int k = static_cast<int>(set.identities[0].keypoints[0].rows());
+  const HeadOfTree head = FindHead(set.tree);
   std::vector<at::Tensor> pts[4], kps[4], world[4], center[4], scale[4];
   std::vector<float> facing_noise[4];
   for (int b = 0; b < batch; ++b) {
@@ -101,12 +159,31 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
       size_t p1 = static_cast<size_t>(u(rng) * (n_pose - 1)) % (n_pose - 1);
       if (p1 >= p0) ++p1;
       // One set of surface points or one vertex subset per identity.
+      const bool headless = augment.head_cut > 0 && head.head >= 0 && u(rng) < augment.head_cut;
+      const double cut = headless ? 0.5 * u(rng) : 0.0;
+      auto outside_head = [&](const Vertices& at_p0) {
+        return OutsideHead(at_p0, id.keypoints[p0], *head.tree, head.neck, head.head, cut);
+      };
       std::vector<SurfacePoint> surface;
       if (u(rng) < augment.surface_fraction) {
-        surface = SampleSurface(id.poses[p0], id.faces, points, rng());
+        // Without the head, from twice as many points (a head is far less than half).
+        surface = SampleSurface(id.poses[p0], id.faces, headless ? 2 * points : points, rng());
+        if (headless && !surface.empty()) {
+          std::vector<SurfacePoint> body;
+          for (int i : outside_head(SurfacePositions(id.poses[p0], id.faces, surface))) {
+            body.push_back(surface[static_cast<size_t>(i)]);
+          }
+          if (body.size() < static_cast<size_t>(points)) body = surface;  // keep the head
+          body.resize(static_cast<size_t>(points));
+          surface = std::move(body);
+        }
       }
-      const std::vector<int> subset =
-          surface.empty() ? RandomVertexSubset(id.poses[0].rows(), points, rng) : std::vector<int>();
+      std::vector<int> subset;
+      if (surface.empty()) {
+        std::vector<int> candidates = headless ? outside_head(id.poses[p0]) : Iota(id.poses[0].rows());
+        if (candidates.empty()) candidates = Iota(id.poses[0].rows());
+        subset = RandomSubset(std::move(candidates), points, rng);
+      }
       const Eigen::Vector3f aniso(1 + augment.max_anisotropy * (2 * u(rng) - 1),
                                   1 + augment.max_anisotropy * (2 * u(rng) - 1),
                                   1 + augment.max_anisotropy * (2 * u(rng) - 1));

@@ -44,6 +44,13 @@ struct AugmentOptions {
   /// [0, max_tilt_degrees] (with its labels), so the networks also see bodies lying,
   /// swimming or crawling; 0 keeps every body upright (and draws nothing from the rng).
   double max_tilt_degrees = 0;
+  /// Share of identities read without their head, as characters modelled or exported
+  /// without one are: the points nearest to a bone ending at the tree's "head" joint or
+  /// beyond it, and past a plane across the neck-to-head bone at a random place in its
+  /// first half, are left out (the labels stay). Measured on one pose and kept for both
+  /// of the identity's meshes. 0 (or a tree without "neck" and "head") draws nothing
+  /// from the rng.
+  double head_cut = 0;
 };
 
 /// One batch of quadruples. Role r: 0 = A (identity 1, pose a: the source), 1 = B

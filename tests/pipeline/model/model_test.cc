@@ -45,8 +45,9 @@ namespace {
 
 using ::posetransfer::testing::StatusIs;
 
-// Two humanoid identities with three poses each, posed by the generator.
-TrainingSet SmallTrainingSet() {
+// Two humanoid identities with three poses each, posed by the generator; with their
+// faces (so that they can be sampled on their surface) when `with_faces`.
+TrainingSet SmallTrainingSet(bool with_faces = false) {
   TrainingSet set;
   set.tree = "humanoid-24";
   const KinematicTree& tree = Humanoid24Tree();
@@ -55,6 +56,7 @@ TrainingSet SmallTrainingSet() {
     const synth::Character c = synth::BuildCharacter(tree, "t", 40 + i);
     TrainingIdentity id;
     id.id = "t" + std::to_string(i);
+    if (with_faces) id.faces = c.train.mesh.F;
     for (int p = 0; p < 3; ++p) {
       const synth::PosedMesh posed = synth::PoseRestMesh(
           tree, c.rest_joints, c.train.mesh.V, c.train.weights, synth::SamplePose(tree, rng));
@@ -117,6 +119,47 @@ TEST(SampleBatch, TiltLeansBodiesWithTheirLabels) {
     const at::Tensor lo = std::get<0>(batch.points[r].min(1, true)) - 0.05;
     const at::Tensor hi = std::get<0>(batch.points[r].max(1, true)) + 0.05;
     EXPECT_TRUE(((batch.keypoints[r] >= lo) & (batch.keypoints[r] <= hi)).all().item<bool>()) << r;
+  }
+}
+
+// head_cut leaves out the head, sampled as vertices or on the surface; its label stays.
+// The cut is measured on the first pose of each identity (roles A and C) and kept for the
+// second (B, D), where the head's border may have moved a little.
+TEST(SampleBatch, HeadCutLeavesOutTheHead) {
+  const TrainingSet set = SmallTrainingSet(/*with_faces=*/true);
+  const KinematicTree& tree = Humanoid24Tree();
+  const int64_t neck = *tree.JointIndex("neck"), head = *tree.JointIndex("head");
+  // Points of role r within half a neck-to-head bone of the head joint and nearer to it
+  // than to any other joint (not a hand held to the face).
+  auto near_head = [&](const TrainingBatch& batch, int r) {
+    const at::Tensor d = at::cdist(batch.points[r], batch.keypoints[r]);  // (B, P, K)
+    const at::Tensor bone =
+        (batch.keypoints[r].select(1, head) - batch.keypoints[r].select(1, neck)).norm(2, -1);
+    return ((d.select(2, head) < 0.5 * bone.unsqueeze(1)) & (d.argmin(2) == head))
+        .sum()
+        .item<int64_t>();
+  };
+  for (const double surface_fraction : {0.0, 1.0}) {
+    AugmentOptions with_head;
+    with_head.noise = 0;
+    with_head.max_anisotropy = 0;  // distances as measured on the pose
+    with_head.surface_fraction = surface_fraction;
+    AugmentOptions headless = with_head;
+    headless.head_cut = 1;
+    std::mt19937_64 rng(5);
+    const TrainingBatch full = SampleBatch(set, 8, 256, with_head, rng);
+    const TrainingBatch batch = SampleBatch(set, 8, 256, headless, rng);
+    for (int r = 0; r < 4; ++r) {
+      const int64_t seen = near_head(full, r), left = near_head(batch, r);
+      EXPECT_GT(seen, 5) << surface_fraction << " " << r;
+      if (r == 0 || r == 2) {
+        EXPECT_EQ(left, 0) << surface_fraction << " " << r;
+      } else {
+        EXPECT_LT(left * 5, seen) << surface_fraction << " " << r;
+      }
+    }
+    EXPECT_EQ(batch.points[0].size(1), 256);
+    EXPECT_TRUE(at::isfinite(batch.keypoints[0]).all().item<bool>());
   }
 }
 
@@ -614,10 +657,11 @@ TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
   config.net.keypoint_refinement = !config.net.keypoint_refinement;
   config.init_from = "models/humanoid/1";
   config.loss.facing = 0;
+  config.augment.head_cut = 0.25;
   EXPECT_EQ(TrainCommand(config),
             absl::StrCat("posetransfer-train --preset default --data d --species humanoid --name q --seed 1 "
                          "--keypoint_refinement ", config.net.keypoint_refinement ? 1 : 0,
-                         " --init_from models/humanoid/1 --facing_weight 0"));
+                         " --init_from models/humanoid/1 --head_cut 0.25 --facing_weight 0"));
 }
 
 // --init_from copies the parameters a published version shares with the new network and
