@@ -24,7 +24,7 @@ posetransfer_add_test(geometry_test LABEL notorch
   LIBS posetransfer_geometry posetransfer_codec)
 
 posetransfer_add_test(common_test LABEL notorch
-  SOURCES pipeline/common/cpu_count_test.cc pipeline/common/gradient_spike_guard_test.cc
+  SOURCES pipeline/common/cpu_count_test.cc pipeline/common/file_lock_test.cc pipeline/common/gradient_spike_guard_test.cc
   LIBS posetransfer_common)
 
 posetransfer_add_test(skeleton_test LABEL notorch

@@ -19,6 +19,7 @@
 #include "absl/strings/str_split.h"
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/common/cpu_count.h"
+#include "pipeline/common/file_lock.h"
 #include "pipeline/common/file_io.h"
 #include "pipeline/common/gradient_spike_guard.h"
 #include "pipeline/common/heap_tuning.h"
@@ -365,6 +366,19 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   PT_RETURN_IF_ERROR(config.Validate());
   if (config.name.empty()) config.name = config.species;
   if (config.work_dir.empty()) config.work_dir = "work/" + config.name;
+  // One process per rank and work dir: two runs sharing one would overwrite each other's
+  // checkpoints and log.
+  std::error_code error;
+  fs::create_directories(config.work_dir, error);
+  const int rank = config.distributed.rank;
+  const absl::StatusOr<std::unique_ptr<FileLock>> lock =
+      FileLock::Acquire(absl::StrCat(config.work_dir, "/lock.rank", rank));
+  if (lock.status().code() == absl::StatusCode::kFailedPrecondition) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("another run (rank ", rank, ") is using --work_dir ", config.work_dir,
+                     "; wait for it to end or pick another --work_dir"));
+  }
+  PT_RETURN_IF_ERROR(lock.status());
   auto say = [&](const std::string& line) {
     if (progress) progress(line);
   };
@@ -396,8 +410,6 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   std::mt19937_64 rng(config.seed);
   GradientSpikeGuard spike_guard(config.spike_factor);
   int64_t step = 0;
-  std::error_code error;
-  fs::create_directories(config.work_dir, error);
   const std::string checkpoint = config.work_dir + "/checkpoint.pt";
   const std::string config_json = config.ToJson();
   if (fs::exists(checkpoint)) {

@@ -37,6 +37,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "pipeline/common/file_io.h"
+#include "pipeline/common/file_lock.h"
 #include "tests/testing/status_matchers.h"
 #include "tests/testing/test_meshes.h"
 
@@ -662,6 +663,25 @@ TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
             absl::StrCat("posetransfer-train --preset default --data d --species humanoid --name q --seed 1 "
                          "--keypoint_refinement ", config.net.keypoint_refinement ? 1 : 0,
                          " --init_from models/humanoid/1 --head_cut 0.25 --facing_weight 0"));
+}
+
+// A second run on a work dir in use is refused before it touches anything; once the
+// first is gone, the run goes on (to find no data here).
+TEST(Trainer, RefusesAWorkDirInUse) {
+  const std::string dir = TempDir("busy_work_dir");
+  std::filesystem::create_directories(dir);
+  PT_ASSERT_OK_AND_ASSIGN(TrainConfig config, PresetConfig("quick"));
+  config.data = dir + "/no-data";
+  config.species = "humanoid";
+  config.work_dir = dir;
+  {
+    PT_ASSERT_OK_AND_ASSIGN(std::unique_ptr<FileLock> held, FileLock::Acquire(dir + "/lock.rank0"));
+    const absl::Status busy = Train(config, nullptr).status();
+    EXPECT_THAT(busy, StatusIs(absl::StatusCode::kFailedPrecondition));
+    EXPECT_TRUE(absl::StrContains(busy.message(), "--work_dir " + dir)) << busy;
+  }
+  EXPECT_THAT(Train(config, nullptr).status(), StatusIs(absl::StatusCode::kNotFound));
+  std::filesystem::remove_all(dir);
 }
 
 // --init_from copies the parameters a published version shares with the new network and
