@@ -158,24 +158,25 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
       const size_t p0 = static_cast<size_t>(u(rng) * n_pose) % n_pose;
       size_t p1 = static_cast<size_t>(u(rng) * (n_pose - 1)) % (n_pose - 1);
       if (p1 >= p0) ++p1;
-      // One set of surface points or one vertex subset per identity.
       const bool headless = augment.head_cut > 0 && head.head >= 0 && u(rng) < augment.head_cut;
       const double cut = headless ? 0.5 * u(rng) : 0.0;
       auto outside_head = [&](const Vertices& at_p0) {
         return OutsideHead(at_p0, id.keypoints[p0], *head.tree, head.neck, head.head, cut);
       };
+      // One set of surface points or one vertex subset per identity.
       std::vector<SurfacePoint> surface;
       if (u(rng) < augment.surface_fraction) {
         // Without the head, from twice as many points (a head is far less than half).
         surface = SampleSurface(id.poses[p0], id.faces, headless ? 2 * points : points, rng());
         if (headless && !surface.empty()) {
-          std::vector<SurfacePoint> body;
-          for (int i : outside_head(SurfacePositions(id.poses[p0], id.faces, surface))) {
-            body.push_back(surface[static_cast<size_t>(i)]);
+          std::vector<int> body = outside_head(SurfacePositions(id.poses[p0], id.faces, surface));
+          if (body.size() < static_cast<size_t>(points)) body = Iota(2 * points);  // keep the head
+          // Evenly spaced in SampleSurface's order (strata by height): over the whole body.
+          std::vector<SurfacePoint> spread(static_cast<size_t>(points));
+          for (size_t i = 0; i < spread.size(); ++i) {
+            spread[i] = surface[static_cast<size_t>(body[i * body.size() / spread.size()])];
           }
-          if (body.size() < static_cast<size_t>(points)) body = surface;  // keep the head
-          body.resize(static_cast<size_t>(points));
-          surface = std::move(body);
+          surface = std::move(spread);
         }
       }
       std::vector<int> subset;

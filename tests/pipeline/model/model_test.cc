@@ -150,6 +150,15 @@ TEST(SampleBatch, HeadCutLeavesOutTheHead) {
     std::mt19937_64 rng(5);
     const TrainingBatch full = SampleBatch(set, 8, 256, with_head, rng);
     const TrainingBatch batch = SampleBatch(set, 8, 256, headless, rng);
+    // The rest of the body stays: as large a share of the points above the pelvis.
+    const int64_t pelvis = *tree.JointIndex("pelvis");
+    auto above_pelvis = [&](const TrainingBatch& b) {
+      return (b.points[0].select(-1, 1) > b.keypoints[0].select(1, pelvis).select(-1, 1).unsqueeze(1))
+          .to(at::kFloat)
+          .mean()
+          .item<double>();
+    };
+    EXPECT_GT(above_pelvis(batch), 0.7 * above_pelvis(full)) << surface_fraction;
     for (int r = 0; r < 4; ++r) {
       const int64_t seen = near_head(full, r), left = near_head(batch, r);
       EXPECT_GT(seen, 5) << surface_fraction << " " << r;
