@@ -59,17 +59,19 @@ HeadOfTree FindHead(const std::string& tree_name) {
 
 // Indices of the `points` (#P by 3) outside the head of the body with joints
 // `keypoints` (K by 3, same frame and units) of `tree` (see AugmentOptions::head_cut):
-// a point is in the head when its nearest bone (parent -> joint segment) ends at `head`
-// or a joint below it, and it lies past the plane across neck -> head at `fraction` of
-// that bone's length.
+// a point is in the head when its nearest bone (parent -> joint segment) ends at the
+// head joint or a joint below it, and it lies past the plane across neck -> head at
+// `fraction` of that bone's length.
 std::vector<int> OutsideHead(const Vertices& points, const Keypoints& keypoints,
-                             const KinematicTree& tree, int neck, int head, double fraction) {
-  const std::vector<int>& parents = tree.parents();
-  const int k = tree.num_joints();
+                             const HeadOfTree& tree, double fraction) {
+  const std::vector<int>& parents = tree.tree->parents();
+  const int k = tree.tree->num_joints();
   std::vector<bool> in_head(static_cast<size_t>(k), false);
-  for (int j = 0; j < k; ++j) in_head[j] = j == head || (parents[j] >= 0 && in_head[parents[j]]);
-  const Eigen::RowVector3d base = keypoints.row(neck);
-  const Eigen::RowVector3d axis = keypoints.row(head) - base;
+  for (int j = 0; j < k; ++j) {
+    in_head[j] = j == tree.head || (parents[j] >= 0 && in_head[parents[j]]);
+  }
+  const Eigen::RowVector3d base = keypoints.row(tree.neck);
+  const Eigen::RowVector3d axis = keypoints.row(tree.head) - base;
   const double length_sq = std::max(axis.squaredNorm(), 1e-12);
   std::vector<int> kept;
   for (int64_t i = 0; i < points.rows(); ++i) {
@@ -161,7 +163,7 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
       const bool headless = augment.head_cut > 0 && head.head >= 0 && u(rng) < augment.head_cut;
       const double cut = headless ? 0.5 * u(rng) : 0.0;
       auto outside_head = [&](const Vertices& at_p0) {
-        return OutsideHead(at_p0, id.keypoints[p0], *head.tree, head.neck, head.head, cut);
+        return OutsideHead(at_p0, id.keypoints[p0], head, cut);
       };
       // One set of surface points or one vertex subset per identity.
       std::vector<SurfacePoint> surface;
