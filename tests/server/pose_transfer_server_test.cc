@@ -514,6 +514,11 @@ TEST_F(ServerTest, HotReloadUnderLoadFailsNoRequest) {
   fs::copy_file(fs::path(root_) / "humanoid/6/model.pt", fs::path(root_) / "humanoid/8/model.pt");
   ASSERT_TRUE(server_->models().WaitForIdle(absl::Seconds(60)));
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // On a busy machine the clients may not have finished many calls yet: give them up to
+  // 30 s more (the count, not the time, is what is checked).
+  for (int i = 0; i < 3000 && ok.load() <= 10; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
   stop = true;
   for (std::thread& t : clients) t.join();
   EXPECT_EQ(failed.load(), 0);
