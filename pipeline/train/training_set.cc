@@ -172,7 +172,7 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
         surface = SampleSurface(id.poses[p0], id.faces, headless ? 2 * points : points, rng());
         if (headless && !surface.empty()) {
           std::vector<int> body = outside_head(SurfacePositions(id.poses[p0], id.faces, surface));
-          if (body.size() < static_cast<size_t>(points)) body = Iota(2 * points);  // keep the head
+          if (body.size() < static_cast<size_t>(points)) body = Iota(surface.size());  // keep the head
           // Evenly spaced in SampleSurface's order (strata by height): over the whole body.
           std::vector<SurfacePoint> spread(static_cast<size_t>(points));
           for (size_t i = 0; i < spread.size(); ++i) {
