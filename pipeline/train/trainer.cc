@@ -137,6 +137,9 @@ absl::Status TrainConfig::Validate() const {
   if (!(augment.head_cut >= 0 && augment.head_cut <= 1)) {
     return absl::InvalidArgumentError("head_cut must be in [0, 1]");
   }
+  if (!(augment.lower_crop >= 0 && augment.lower_crop <= 1)) {
+    return absl::InvalidArgumentError("lower_crop must be in [0, 1]");
+  }
   if (min_points != 0 && (min_points < 16 || min_points > points)) {
     return absl::InvalidArgumentError("min_points must be 0 or in [16, points]");
   }
@@ -188,6 +191,7 @@ std::string TrainConfig::ToJson() const {
   // Only when set: configurations (and checkpoints) made before the option stay equal.
   if (augment.max_tilt_degrees > 0) j["augment"]["max_tilt_degrees"] = augment.max_tilt_degrees;
   if (augment.head_cut > 0) j["augment"]["head_cut"] = augment.head_cut;
+  if (augment.lower_crop > 0) j["augment"]["lower_crop"] = augment.lower_crop;
   if (net.keypoint_refinement) j["network"]["keypoint_refinement"] = true;
   if (!init_from.empty()) j["init_from"] = init_from;
   return j.dump();
@@ -273,6 +277,7 @@ std::string TrainCommand(const TrainConfig& config) {
   add("surface_fraction", config.augment.surface_fraction, preset->augment.surface_fraction);
   add("max_tilt", config.augment.max_tilt_degrees, preset->augment.max_tilt_degrees);
   add("head_cut", config.augment.head_cut, preset->augment.head_cut);
+  add("lower_crop", config.augment.lower_crop, preset->augment.lower_crop);
   add("skin_weight", config.loss.skin, preset->loss.skin);
   add("cycle_weight", config.loss.cycle, preset->loss.cycle);
   add("self_weight", config.loss.self, preset->loss.self);

@@ -96,6 +96,18 @@ std::vector<int> OutsideHead(const Vertices& points, const Keypoints& keypoints,
   return kept;
 }
 
+// The entries of `candidates` (indices into `points`, #P by 3) at or below `fraction` of
+// the points' height along +Y (see AugmentOptions::lower_crop).
+std::vector<int> BelowHeight(const Vertices& points, std::vector<int> candidates, double fraction) {
+  if (points.rows() == 0) return candidates;
+  const float low = points.col(1).minCoeff(), high = points.col(1).maxCoeff();
+  const float cut = low + static_cast<float>(fraction) * (high - low);
+  candidates.erase(std::remove_if(candidates.begin(), candidates.end(),
+                                  [&](int i) { return points(i, 1) > cut; }),
+                   candidates.end());
+  return candidates;
+}
+
 }  // namespace
 
 absl::StatusOr<TrainingSet> TrainingSet::Load(const std::string& root,
@@ -162,18 +174,25 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
       if (p1 >= p0) ++p1;
       const bool headless = augment.head_cut > 0 && head.head >= 0 && u(rng) < augment.head_cut;
       const double cut = headless ? 0.5 * u(rng) : 0.0;
-      auto outside_head = [&](const Vertices& at_p0) {
-        return OutsideHead(at_p0, id.keypoints[p0], head, cut);
+      const bool cropped = augment.lower_crop > 0 && u(rng) < augment.lower_crop;
+      const double crop_at = cropped ? 0.4 + 0.5 * u(rng) : 1.0;
+      // The points of the pose-p0 positions `at_p0` that this identity is read with.
+      auto kept_points = [&](const Vertices& at_p0) {
+        std::vector<int> kept =
+            headless ? OutsideHead(at_p0, id.keypoints[p0], head, cut) : Iota(at_p0.rows());
+        return cropped ? BelowHeight(at_p0, std::move(kept), crop_at) : kept;
       };
       // One set of surface points or one vertex subset per identity.
       std::vector<SurfacePoint> surface;
       if (u(rng) < augment.surface_fraction) {
-        // Without the head, from twice as many points (a head is far less than half).
-        surface = SampleSurface(id.poses[p0], id.faces, headless ? 2 * points : points, rng());
-        if (headless && !surface.empty()) {
-          std::vector<int> body = outside_head(SurfacePositions(id.poses[p0], id.faces, surface));
-          if (body.size() < static_cast<size_t>(points)) body = Iota(surface.size());  // keep the head
-          // Evenly spaced in SampleSurface's order (strata by height): over the whole body.
+        // A part of the body from more points: a head is far less than half of it, the
+        // lowest 0.4 of its height more than a fifth.
+        const int drawn = cropped ? 5 * points : headless ? 2 * points : points;
+        surface = SampleSurface(id.poses[p0], id.faces, drawn, rng());
+        if ((headless || cropped) && !surface.empty()) {
+          std::vector<int> body = kept_points(SurfacePositions(id.poses[p0], id.faces, surface));
+          if (body.size() < static_cast<size_t>(points)) body = Iota(surface.size());  // keep it all
+          // Evenly spaced in SampleSurface's order (strata by height): over the whole part.
           std::vector<SurfacePoint> spread(static_cast<size_t>(points));
           for (size_t i = 0; i < spread.size(); ++i) {
             spread[i] = surface[static_cast<size_t>(body[i * body.size() / spread.size()])];
@@ -183,7 +202,8 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
       }
       std::vector<int> subset;
       if (surface.empty()) {
-        std::vector<int> candidates = headless ? outside_head(id.poses[p0]) : Iota(id.poses[0].rows());
+        std::vector<int> candidates =
+            headless || cropped ? kept_points(id.poses[p0]) : Iota(id.poses[0].rows());
         if (candidates.empty()) candidates = Iota(id.poses[0].rows());
         subset = RandomSubset(std::move(candidates), points, rng);
       }

@@ -51,6 +51,13 @@ struct AugmentOptions {
   /// of the identity's meshes. 0 (or a tree without "neck" and "head") draws nothing
   /// from the rng.
   double head_cut = 0;
+  /// Share of identities read only below a random height, as a body cropped at the chest,
+  /// the waist or the knees: the points above a horizontal plane at a random place in
+  /// [0.4, 0.9] of the mesh's height (+Y) are left out (the labels stay), so the facing
+  /// network also learns the cues of the legs and feet, not only the head's. Measured on
+  /// one pose and kept for both of the identity's meshes; drawn after (and combined with)
+  /// head_cut. 0 draws nothing from the rng.
+  double lower_crop = 0;
 };
 
 /// One batch of quadruples. Role r: 0 = A (identity 1, pose a: the source), 1 = B

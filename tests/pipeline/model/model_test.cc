@@ -173,6 +173,56 @@ TEST(SampleBatch, HeadCutLeavesOutTheHead) {
   }
 }
 
+// lower_crop keeps only the points below a plane across the measured pose at 0.4-0.9 of
+// its height: exactly, for vertex subsets (matched back to the pose they came from), and
+// as a far smaller share above the pelvis for surface samples. The labels stay whole.
+TEST(SampleBatch, LowerCropKeepsTheBodyBelowACut) {
+  const TrainingSet set = SmallTrainingSet(/*with_faces=*/true);
+  const KinematicTree& tree = Humanoid24Tree();
+  const int64_t pelvis = *tree.JointIndex("pelvis");
+  auto above_pelvis = [&](const TrainingBatch& b) {
+    return (b.points[0].select(-1, 1) > b.keypoints[0].select(1, pelvis).select(-1, 1).unsqueeze(1))
+        .to(at::kFloat)
+        .mean()
+        .item<double>();
+  };
+  for (const double surface_fraction : {0.0, 1.0}) {
+    AugmentOptions whole;
+    whole.noise = 0;
+    whole.max_anisotropy = 0;  // yaw only: heights in `world` are the pose's
+    whole.surface_fraction = surface_fraction;
+    AugmentOptions cropped = whole;
+    cropped.lower_crop = 1;
+    std::mt19937_64 rng(9);
+    const TrainingBatch full = SampleBatch(set, 8, 256, whole, rng);
+    const TrainingBatch batch = SampleBatch(set, 8, 256, cropped, rng);
+    ASSERT_EQ(batch.points[0].size(1), 256);
+    EXPECT_LT(above_pelvis(batch), 0.6 * above_pelvis(full)) << surface_fraction;
+    EXPECT_EQ(batch.keypoints[0].size(1), tree.num_joints());
+    if (surface_fraction > 0) continue;
+    for (const int r : {0, 2}) {
+      for (int64_t b = 0; b < 8; ++b) {
+        const at::Tensor world = batch.world[r][b];  // (P, 3)
+        const float first_y = world[0][1].item<float>();
+        bool matched = false;
+        for (const TrainingIdentity& id : set.identities) {
+          for (const Vertices& pose : id.poses) {
+            const float low = pose.col(1).minCoeff(), high = pose.col(1).maxCoeff();
+            // The pose whose heights these are: its lowest and highest kept points.
+            if ((pose.col(1).array() - first_y).abs().minCoeff() > 1e-6f) continue;
+            const float top = world.select(1, 1).max().item<float>();
+            const float bottom = world.select(1, 1).min().item<float>();
+            if (bottom < low - 1e-5f || top > high + 1e-5f) continue;
+            matched = true;
+            EXPECT_LE(top, low + 0.9f * (high - low) + 1e-5f) << r << " " << b;
+          }
+        }
+        EXPECT_TRUE(matched) << r << " " << b;
+      }
+    }
+  }
+}
+
 TEST(Losses, GradientsReachEveryNetwork) {
   const TrainingSet set = SmallTrainingSet();
   std::mt19937_64 rng(1);
@@ -668,10 +718,11 @@ TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
   config.init_from = "models/humanoid/1";
   config.loss.facing = 0;
   config.augment.head_cut = 0.25;
+  config.augment.lower_crop = 0.125;
   EXPECT_EQ(TrainCommand(config),
             absl::StrCat("posetransfer-train --preset default --data d --species humanoid --name q --seed 1 "
                          "--keypoint_refinement ", config.net.keypoint_refinement ? 1 : 0,
-                         " --init_from models/humanoid/1 --head_cut 0.25 --facing_weight 0"));
+                         " --init_from models/humanoid/1 --head_cut 0.25 --lower_crop 0.125 --facing_weight 0"));
 }
 
 // A second run on a work dir in use is refused before it touches anything; once the
