@@ -202,8 +202,7 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
       }
       std::vector<int> subset;
       if (surface.empty()) {
-        std::vector<int> candidates =
-            headless || cropped ? kept_points(id.poses[p0]) : Iota(id.poses[0].rows());
+        std::vector<int> candidates = kept_points(id.poses[p0]);
         if (candidates.empty()) candidates = Iota(id.poses[0].rows());
         subset = RandomSubset(std::move(candidates), points, rng);
       }

@@ -123,6 +123,15 @@ TEST(SampleBatch, TiltLeansBodiesWithTheirLabels) {
   }
 }
 
+// Share of role A's points (of a humanoid-24 batch) above its pelvis keypoint.
+double ShareAbovePelvis(const TrainingBatch& b) {
+  const int64_t pelvis = *Humanoid24Tree().JointIndex("pelvis");
+  return (b.points[0].select(-1, 1) > b.keypoints[0].select(1, pelvis).select(-1, 1).unsqueeze(1))
+      .to(at::kFloat)
+      .mean()
+      .item<double>();
+}
+
 // head_cut leaves out the head, sampled as vertices or on the surface; its label stays.
 // The cut is measured on the first pose of each identity (roles A and C) and kept for the
 // second (B, D), where the head's border may have moved a little.
@@ -151,14 +160,7 @@ TEST(SampleBatch, HeadCutLeavesOutTheHead) {
     const TrainingBatch full = SampleBatch(set, 8, 256, with_head, rng);
     const TrainingBatch batch = SampleBatch(set, 8, 256, headless, rng);
     // The rest of the body stays: as large a share of the points above the pelvis.
-    const int64_t pelvis = *tree.JointIndex("pelvis");
-    auto above_pelvis = [&](const TrainingBatch& b) {
-      return (b.points[0].select(-1, 1) > b.keypoints[0].select(1, pelvis).select(-1, 1).unsqueeze(1))
-          .to(at::kFloat)
-          .mean()
-          .item<double>();
-    };
-    EXPECT_GT(above_pelvis(batch), 0.7 * above_pelvis(full)) << surface_fraction;
+    EXPECT_GT(ShareAbovePelvis(batch), 0.7 * ShareAbovePelvis(full)) << surface_fraction;
     for (int r = 0; r < 4; ++r) {
       const int64_t seen = near_head(full, r), left = near_head(batch, r);
       EXPECT_GT(seen, 5) << surface_fraction << " " << r;
@@ -179,13 +181,6 @@ TEST(SampleBatch, HeadCutLeavesOutTheHead) {
 TEST(SampleBatch, LowerCropKeepsTheBodyBelowACut) {
   const TrainingSet set = SmallTrainingSet(/*with_faces=*/true);
   const KinematicTree& tree = Humanoid24Tree();
-  const int64_t pelvis = *tree.JointIndex("pelvis");
-  auto above_pelvis = [&](const TrainingBatch& b) {
-    return (b.points[0].select(-1, 1) > b.keypoints[0].select(1, pelvis).select(-1, 1).unsqueeze(1))
-        .to(at::kFloat)
-        .mean()
-        .item<double>();
-  };
   for (const double surface_fraction : {0.0, 1.0}) {
     AugmentOptions whole;
     whole.noise = 0;
@@ -197,7 +192,7 @@ TEST(SampleBatch, LowerCropKeepsTheBodyBelowACut) {
     const TrainingBatch full = SampleBatch(set, 8, 256, whole, rng);
     const TrainingBatch batch = SampleBatch(set, 8, 256, cropped, rng);
     ASSERT_EQ(batch.points[0].size(1), 256);
-    EXPECT_LT(above_pelvis(batch), 0.6 * above_pelvis(full)) << surface_fraction;
+    EXPECT_LT(ShareAbovePelvis(batch), 0.6 * ShareAbovePelvis(full)) << surface_fraction;
     EXPECT_EQ(batch.keypoints[0].size(1), tree.num_joints());
     if (surface_fraction > 0) continue;
     for (const int r : {0, 2}) {
