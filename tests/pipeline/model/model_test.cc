@@ -123,6 +123,16 @@ TEST(SampleBatch, TiltLeansBodiesWithTheirLabels) {
   }
 }
 
+// Augmentation by a turn about +Y alone (no noise, no anisotropy): distances, and heights
+// in TrainingBatch::world, are the pose's.
+AugmentOptions UnscaledNoiseless(double surface_fraction) {
+  AugmentOptions a;
+  a.noise = 0;
+  a.max_anisotropy = 0;
+  a.surface_fraction = surface_fraction;
+  return a;
+}
+
 // Share of role A's points (of a humanoid-24 batch) above its pelvis keypoint.
 double ShareAbovePelvis(const TrainingBatch& b) {
   const int64_t pelvis = *Humanoid24Tree().JointIndex("pelvis");
@@ -150,10 +160,7 @@ TEST(SampleBatch, HeadCutLeavesOutTheHead) {
         .item<int64_t>();
   };
   for (const double surface_fraction : {0.0, 1.0}) {
-    AugmentOptions with_head;
-    with_head.noise = 0;
-    with_head.max_anisotropy = 0;  // distances as measured on the pose
-    with_head.surface_fraction = surface_fraction;
+    const AugmentOptions with_head = UnscaledNoiseless(surface_fraction);
     AugmentOptions headless = with_head;
     headless.head_cut = 1;
     std::mt19937_64 rng(5);
@@ -182,10 +189,7 @@ TEST(SampleBatch, LowerCropKeepsTheBodyBelowACut) {
   const TrainingSet set = SmallTrainingSet(/*with_faces=*/true);
   const KinematicTree& tree = Humanoid24Tree();
   for (const double surface_fraction : {0.0, 1.0}) {
-    AugmentOptions whole;
-    whole.noise = 0;
-    whole.max_anisotropy = 0;  // yaw only: heights in `world` are the pose's
-    whole.surface_fraction = surface_fraction;
+    const AugmentOptions whole = UnscaledNoiseless(surface_fraction);
     AugmentOptions cropped = whole;
     cropped.lower_crop = 1;
     std::mt19937_64 rng(9);
