@@ -44,6 +44,9 @@ ABSL_FLAG(int, surface_samples, -1,
 ABSL_FLAG(int, keypoint_refinement, -1,
           "1 = a second keypoint-detector stage that corrects the first's keypoints, 0 = none "
           "(-1 = the preset's).");
+ABSL_FLAG(int, facing_check, -1,
+          "1 = a front/back check of the facing estimate (a head on the detector's feature "
+          "that turns a mesh round when it rejects its facing), 0 = none (-1 = the preset's).");
 ABSL_FLAG(std::string, init_from, "",
           "Start from the parameters of this published model version (ROOT/NAME/VERSION); "
           "parameters it lacks, e.g. a new stage's, start fresh.");
@@ -152,6 +155,9 @@ int main(int argc, char** argv) {
   }
   if (absl::GetFlag(FLAGS_keypoint_refinement) >= 0) {
     config->net.keypoint_refinement = absl::GetFlag(FLAGS_keypoint_refinement) > 0;
+  }
+  if (absl::GetFlag(FLAGS_facing_check) >= 0) {
+    config->net.facing_check = absl::GetFlag(FLAGS_facing_check) > 0;
   }
   config->init_from = absl::GetFlag(FLAGS_init_from);
   if (absl::GetFlag(FLAGS_max_tilt) >= 0) config->augment.max_tilt_degrees = absl::GetFlag(FLAGS_max_tilt);

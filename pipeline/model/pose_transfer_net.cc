@@ -131,6 +131,10 @@ absl::Status PoseTransferNetOptions::Validate() const {
   if (surface_samples != 0 && surface_samples < 16) {
     return absl::InvalidArgumentError("surface_samples must be 0 (read the vertices) or >= 16");
   }
+  if (facing_check && keypoint_neighbours == 0) {
+    return absl::InvalidArgumentError(
+        "facing_check reads the keypoint detector's own encoder: keypoint_neighbours must be > 0");
+  }
   return absl::OkStatus();
 }
 
@@ -201,6 +205,9 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
     keypoint_refine_head_ =
         register_module("keypoint_refine_head", Mlp({l + 3 * k + g, h, h, 4 * k}));
   }
+  if (options.facing_check) {
+    facing_check_head_ = register_module("facing_check_head", Mlp({g, h, 1}));
+  }
   local_ = register_module("local_encoder", Mlp({3, l, l}));
   // Not "global": module names become identifiers in the saved TorchScript archive.
   global_ = register_module("global_encoder", Mlp({l, 2 * l, g}));
@@ -225,6 +232,16 @@ at::Tensor PoseTransferNetImpl::FacingLogits(const at::Tensor& points) {
       std::get<0>(facing_edges_->forward(EdgeInputs(p, options_.facing_neighbours)).max(2));
   return facing_head_->forward(
       std::get<0>(facing_encoder_->forward(at::cat({p, local}, -1)).max(1)));
+}
+
+at::Tensor PoseTransferNetImpl::FacingCheckLogits(const at::Tensor& points, const at::Tensor& facing) {
+  TORCH_CHECK(facing_check_head_, "FacingCheckLogits: the network has no facing check");
+  at::Tensor global;
+  {
+    torch::NoGradGuard no_grad;
+    global = KeypointFeatures(at::matmul(points, YawRotation(facing)), MeshAnalysis()).global;
+  }
+  return facing_check_head_->forward(global).squeeze(-1);
 }
 
 at::Tensor PoseTransferNetImpl::FacingLogProbsOverTurns(const at::Tensor& points,
@@ -313,22 +330,36 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
     const at::Tensor a = centres.index_select(0, window.flatten()).view(window.sizes());
     m.facing = at::stack({(p * a.cos()).sum(-1), (p * a.sin()).sum(-1)}, -1);
   }
-  // Turn the points to face +Z: rows p R = (R^T p)^T.
-  const at::Tensor R = YawRotation(facing.defined() ? facing : m.facing.detach());
-  const at::Tensor aligned = at::matmul(points, R);
-  if (encode_points || options_.keypoint_neighbours == 0) {
-    m.local = local_->forward(aligned);
-    m.global = std::get<0>(global_->forward(m.local).max(1));
-  }
-  // (A detector without its own encoder reads the shared encoding of `points`.)
   const bool own_encoder = options_.keypoint_neighbours > 0;
-  const at::Tensor detector_reads =
-      own_encoder && samples.defined() ? at::matmul(samples, R) : aligned;
+  at::Tensor R, detector_reads;
+  KeypointInputs in;
+  // Turns the points by `turn` (B, 2) to face +Z (rows p R = (R^T p)^T), encodes them and
+  // reads what the detector sees of them. (A detector without its own encoder reads the
+  // shared encoding of `points`.)
+  auto align = [&](const at::Tensor& turn) {
+    R = YawRotation(turn);
+    const at::Tensor aligned = at::matmul(points, R);
+    if (encode_points || !own_encoder) {
+      m.local = local_->forward(aligned);
+      m.global = std::get<0>(global_->forward(m.local).max(1));
+    }
+    detector_reads = own_encoder && samples.defined() ? at::matmul(samples, R) : aligned;
+    in = KeypointFeatures(detector_reads, m);
+    if (facing_check_head_) m.facing_check = facing_check_head_->forward(in.global.detach()).squeeze(-1);
+  };
+  align(facing.defined() ? facing : m.facing.detach());
+  // An estimated facing that the check rejects is turned round (its rows only).
+  if (facing_check_head_ && !is_training() && !facing.defined() && !keypoints.defined()) {
+    const at::Tensor rejected = (m.facing_check < kFacingCheckThreshold).unsqueeze(-1);  // (B, 1)
+    if (rejected.any().item<bool>()) {
+      m.facing = at::where(rejected, -m.facing, m.facing);
+      align(m.facing);
+    }
+  }
   // With mirror_keypoints_, outside training, a symmetric detector with its own encoder
   // also reads the mirror image (x -> -x facing +Z: left and right swap) and the two
   // answers are averaged. The two run one after the other (as one batch of two they took
   // three times as long), and the mirror image has the same nearest neighbours.
-  const KeypointInputs in = KeypointFeatures(detector_reads, m);
   if (keypoints.defined()) {
     m.keypoints = keypoints;
   } else {

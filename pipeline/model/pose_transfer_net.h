@@ -42,6 +42,13 @@ struct PoseTransferNetOptions {
   /// keypoints, votes a correction of each (a cascade; its last layer starts at zero, so
   /// it starts as the identity). false = one stage (models made before this option).
   bool keypoint_refinement = false;
+  /// A front/back check (needs the detector's own encoder): a head on the detector's
+  /// global feature of the mesh turned by its facing scores whether that mesh faces +Z
+  /// or -Z (turned round). Outside training, a mesh whose estimated facing it rejects is
+  /// turned round before its keypoints are detected (see Analyze). It reads the feature
+  /// detached, so it leaves the detector's training as it was. false = none (models made
+  /// before this option).
+  bool facing_check = false;
 
   /// InvalidArgument naming the first bad value.
   absl::Status Validate() const;
@@ -59,6 +66,9 @@ struct MeshAnalysis {
   at::Tensor facing;         // (B, 2) predicted (cos, sin) of the facing yaw about +Y
   at::Tensor facing_logits;  // (B, kFacingBins) scores of yaw bins (bin b centred at
                              // -pi + (b + 0.5) * 2 pi / kFacingBins)
+  at::Tensor facing_check;   // (B,) logit that the points turned by `facing` face +Z
+                             // (where options().facing_check; else undefined)
+  bool turned_round = false;  // the check turned the facing estimate round (some row)
 };
 
 /// Facing is classified into yaw bins (a front/back ambiguity then shows as two peaks
@@ -75,6 +85,8 @@ inline constexpr int64_t kFacingSubsets = 4;
 /// under kFacingMinConfidence.
 inline constexpr double kFacingOppositeRatio = 0.05;
 inline constexpr double kFacingMinConfidence = 0.5;
+/// The front/back check turns an estimated facing round when its logit is below this.
+inline constexpr double kFacingCheckThreshold = 0.0;
 /// Points the keypoint detector's edge encoder sees (evenly spaced in input order).
 inline constexpr int64_t kKeypointPoints = 1024;
 static_assert(kFacingBins % kFacingTurns == 0 && kFacingTurns % 2 == 0);
@@ -102,6 +114,9 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// (e.g. from its rig): they replace the detector's keypoints, which are then not
   /// computed, and the twist network reads them; without `facing` the facing is theirs
   /// (FacingFromJoints) instead of an estimate.
+  /// With options().facing_check, MeshAnalysis::facing_check scores the facing used; outside
+  /// training, an estimated facing whose check logit is under kFacingCheckThreshold is
+  /// turned by pi (a given facing or one from given keypoints is kept).
   MeshAnalysis Analyze(const at::Tensor& points, const at::Tensor& facing = at::Tensor(),
                        bool encode_points = true, const at::Tensor& samples = at::Tensor(),
                        const at::Tensor& keypoints = at::Tensor());
@@ -109,6 +124,11 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// Scores (B, kFacingBins) of the facing yaw bins of points (B, N, 3), from local
   /// k-NN geometry of up to options().facing_points of them (evenly spaced in input order).
   at::Tensor FacingLogits(const at::Tensor& points);
+
+  /// The front/back check's logits (B,) for points (B, N, 3) turned by `facing` (B, 2):
+  /// that the turned points face +Z. The detector's encoder runs without gradient (the
+  /// check reads its feature detached, as in Analyze). Requires options().facing_check.
+  at::Tensor FacingCheckLogits(const at::Tensor& points, const at::Tensor& facing);
 
   /// Mean log-probabilities (B, kFacingBins) of FacingLogits over the points turned by
   /// multiples of 2 pi / kFacingTurns, each mapped back to the input's bins, and over up
@@ -162,7 +182,7 @@ class PoseTransferNetImpl : public torch::nn::Module {
 
   torch::nn::Sequential facing_edges_{nullptr}, facing_encoder_{nullptr}, facing_head_{nullptr};
   torch::nn::Sequential keypoint_edges_{nullptr}, keypoint_encoder_{nullptr},
-      keypoint_refine_head_{nullptr};
+      keypoint_refine_head_{nullptr}, facing_check_head_{nullptr};
   torch::nn::Sequential local_{nullptr}, global_{nullptr}, keypoint_head_{nullptr},
       twist_head_{nullptr}, skin_head_{nullptr}, refine_head_{nullptr};
 };

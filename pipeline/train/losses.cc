@@ -46,7 +46,8 @@ StepLosses ComputeFacingLosses(PoseTransferNet& net, const TrainingBatch& batch)
                                                  FacingBin(FacingFromJoints(net->tree(), batch.keypoints[r]))) /
                               4;
   }
-  l.keypoint = l.coarse_keypoint = l.skin = l.cycle = l.self = l.edge = at::zeros_like(l.facing);
+  l.keypoint = l.coarse_keypoint = l.skin = l.cycle = l.self = l.edge = l.facing_check =
+      at::zeros_like(l.facing);
   l.total = l.facing;
   return l;
 }
@@ -55,7 +56,8 @@ namespace {
 
 // Analyses the 4 meshes of each quadruple, aligned by their jittered labelled facing,
 // skins the sources A (role 0) and D (role 3) into `skin_a`, `skin_d` (B, P, K), and sets
-// l.facing, l.keypoint (means over the roles) and l.skin; the other terms are zero.
+// l.facing, l.keypoint, l.facing_check (means over the roles) and l.skin; the other terms
+// are zero.
 void AnalyzeLabelled(PoseTransferNet& net, const TrainingBatch& batch, const LossWeights& weights,
                      MeshAnalysis (&analysis)[4], at::Tensor& skin_a, at::Tensor& skin_d,
                      StepLosses& l) {
@@ -63,6 +65,7 @@ void AnalyzeLabelled(PoseTransferNet& net, const TrainingBatch& batch, const Los
   l.facing = at::zeros({}, batch.points[0].options());
   l.keypoint = at::zeros_like(l.facing);
   l.coarse_keypoint = at::zeros_like(l.facing);
+  l.facing_check = at::zeros_like(l.facing);
   auto error = [&](const at::Tensor& keypoints, int role) {
     return (keypoints - batch.keypoints[role]).square().sum(-1).mean() / 4;
   };
@@ -79,6 +82,15 @@ void AnalyzeLabelled(PoseTransferNet& net, const TrainingBatch& batch, const Los
     l.keypoint = l.keypoint + error(analysis[r].keypoints, r);
     if (analysis[r].coarse_keypoints.defined()) {
       l.coarse_keypoint = l.coarse_keypoint + error(analysis[r].coarse_keypoints, r);
+    }
+    if (analysis[r].facing_check.defined()) {
+      // Turned by its facing, the mesh faces +Z; turned by that plus pi, -Z.
+      const at::Tensor& front = analysis[r].facing_check;
+      const at::Tensor back = net->FacingCheckLogits(batch.points[r], -jittered);
+      l.facing_check = l.facing_check +
+                       (at::binary_cross_entropy_with_logits(front, at::ones_like(front)) +
+                        at::binary_cross_entropy_with_logits(back, at::zeros_like(back))) /
+                           8;
     }
   }
   auto skin_error = [&](int role, at::Tensor& skin) {
@@ -101,7 +113,7 @@ StepLosses ComputeLabelLosses(PoseTransferNet& net, const TrainingBatch& batch,
   StepLosses l;
   AnalyzeLabelled(net, batch, weights, analysis, skin_a, skin_d, l);
   l.total = weights.keypoint * (l.keypoint + l.coarse_keypoint) + weights.skin * l.skin +
-            weights.facing * l.facing;
+            weights.facing * l.facing + weights.facing_check * l.facing_check;
   return l;
 }
 
@@ -140,7 +152,8 @@ StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
            3;
   l.total = weights.keypoint * (l.keypoint + l.coarse_keypoint) + weights.skin * l.skin +
             weights.cycle * l.cycle +
-            weights.self * l.self + weights.edge * l.edge + weights.facing * l.facing;
+            weights.self * l.self + weights.edge * l.edge + weights.facing * l.facing +
+            weights.facing_check * l.facing_check;
   return l;
 }
 

@@ -21,12 +21,18 @@ struct LossWeights {
   /// Standard deviation (radians) of the jitter added to the labelled facing that aligns
   /// the detector's input while training, so it tolerates estimation errors.
   double facing_jitter = 0.25;
+  /// Binary cross-entropy of the front/back check (where the net has one) on each mesh
+  /// turned by its jittered labelled facing (faces +Z) and by that plus pi (faces -Z).
+  /// Only the check's head learns from it.
+  double facing_check = 0.01;
   /// Sharpness T of the GMM pseudo labels softmax_k(-T d_ik / r_k).
   double gmm_temperature = 3.0;
 };
 
 struct StepLosses {
   at::Tensor total, keypoint, skin, cycle, self, edge, facing;
+  /// The front/back check's cross-entropy (zero without a check).
+  at::Tensor facing_check;
   /// The first detector stage's keypoint error, where the net refines its keypoints (else
   /// zero); it joins `keypoint` in `total` with the same weight (deep supervision).
   at::Tensor coarse_keypoint;
@@ -47,7 +53,7 @@ at::Tensor CenteredSquaredError(const at::Tensor& a, const at::Tensor& b);
 StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
                          const LossWeights& weights);
 
-/// The label phase: the `keypoint`, `skin` and `facing` terms of ComputeLosses (the
+/// The label phase: the `keypoint`, `skin`, `facing` and `facing_check` terms of ComputeLosses (the
 /// detector aligned by the jittered labelled facing); no transfer is run, the cycle, self
 /// and edge terms are zero.
 StepLosses ComputeLabelLosses(PoseTransferNet& net, const TrainingBatch& batch,

@@ -193,6 +193,10 @@ std::string TrainConfig::ToJson() const {
   if (augment.head_cut > 0) j["augment"]["head_cut"] = augment.head_cut;
   if (augment.lower_crop > 0) j["augment"]["lower_crop"] = augment.lower_crop;
   if (net.keypoint_refinement) j["network"]["keypoint_refinement"] = true;
+  if (net.facing_check) {
+    j["network"]["facing_check"] = true;
+    j["loss"]["facing_check"] = loss.facing_check;
+  }
   if (!init_from.empty()) j["init_from"] = init_from;
   return j.dump();
 }
@@ -273,6 +277,7 @@ std::string TrainCommand(const TrainConfig& config) {
   add("facing_neighbours", config.net.facing_neighbours, preset->net.facing_neighbours);
   add("surface_samples", config.net.surface_samples, preset->net.surface_samples);
   add("keypoint_refinement", config.net.keypoint_refinement, preset->net.keypoint_refinement);
+  add("facing_check", config.net.facing_check, preset->net.facing_check);
   if (!config.init_from.empty()) absl::StrAppend(&command, " --init_from ", config.init_from);
   add("surface_fraction", config.augment.surface_fraction, preset->augment.surface_fraction);
   add("max_tilt", config.augment.max_tilt_degrees, preset->augment.max_tilt_degrees);
@@ -483,7 +488,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   const std::string csv_path = config.work_dir + "/log.csv";
   std::ofstream csv;
   if (lead) csv.open(csv_path, step == 0 ? std::ios::trunc : std::ios::app);
-  if (lead && step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,coarse_keypoint,grad_norm,skipped,lr,steps_per_s,val_pmd\n";
+  if (lead && step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,coarse_keypoint,grad_norm,skipped,lr,steps_per_s,val_pmd,facing_check\n";
   const std::string list = config.species;
   double last_val = -1;
   auto start = std::chrono::steady_clock::now();
@@ -541,16 +546,18 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
       const double eta = (total_steps - step) / std::max(rate, 1e-9);
       const double values[] = {l.total.item<double>(), l.keypoint.item<double>(), l.skin.item<double>(),
                                l.cycle.item<double>(), l.self.item<double>(), l.edge.item<double>(),
-                               l.facing.item<double>(), l.coarse_keypoint.item<double>()};
-      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%d,%.3g,%.3f,%s\n", step,
+                               l.facing.item<double>(), l.coarse_keypoint.item<double>(),
+                               l.facing_check.item<double>()};
+      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%d,%.3g,%.3f,%s,%.6g\n", step,
                              values[0], values[1], values[2], values[3], values[4], values[5],
                              values[6], values[7], grad_norm, skipped, lr, rate,
-                             last_val >= 0 ? absl::StrFormat("%.3f", last_val) : "")
+                             last_val >= 0 ? absl::StrFormat("%.3f", last_val) : "", values[8])
           << std::flush;
       skipped = 0;
       say(absl::StrFormat(
-          "step %d/%d  loss %.4g (kp %.3g skin %.3g cycle %.3g self %.3g facing %.3g)  grad %.3g  %.2f steps/s  ETA %.0f s%s",
-          step, total_steps, values[0], values[1], values[2], values[3], values[4], values[6], grad_norm, rate, eta,
+          "step %d/%d  loss %.4g (kp %.3g skin %.3g cycle %.3g self %.3g facing %.3g%s)  grad %.3g  %.2f steps/s  ETA %.0f s%s",
+          step, total_steps, values[0], values[1], values[2], values[3], values[4], values[6],
+          config.net.facing_check ? absl::StrFormat(" check %.3g", values[8]) : "", grad_norm, rate, eta,
           last_val >= 0 ? absl::StrFormat("  val PMD %.2f", last_val) : ""));
     }
     if (step % config.checkpoint_every == 0) PT_RETURN_IF_ERROR(save_checkpoint());

@@ -228,6 +228,7 @@ TEST(Losses, GradientsReachEveryNetwork) {
   const TrainingBatch batch = SampleBatch(set, 2, 128, {}, rng);
   PoseTransferNetOptions options{16, 32, 32};
   options.keypoint_refinement = true;
+  options.facing_check = true;
   PoseTransferNet net(Humanoid24Tree(), options);
   torch::optim::SGD sgd(net->parameters(), 0.01);
   // The refiners' last layers start at zero, so their inner layers see gradient from the
@@ -237,6 +238,7 @@ TEST(Losses, GradientsReachEveryNetwork) {
     const StepLosses l = ComputeLosses(net, batch, {});
     ASSERT_TRUE(std::isfinite(l.total.item<double>()));
     EXPECT_GT(l.coarse_keypoint.item<double>(), 0.0);
+    EXPECT_GT(l.facing_check.item<double>(), 0.0);
     l.total.backward();
     if (step == 0) sgd.step();
   }
@@ -248,6 +250,62 @@ TEST(Losses, GradientsReachEveryNetwork) {
     }
     EXPECT_GT(norm, 0.0) << named.key();
   }
+}
+
+// The front/back check learns from the detector's feature without changing the detector:
+// its loss sends gradient to its own head only.
+TEST(Losses, FacingCheckLeavesTheDetectorAlone) {
+  const TrainingSet set = SmallTrainingSet();
+  std::mt19937_64 rng(2);
+  const TrainingBatch batch = SampleBatch(set, 2, 128, {}, rng);
+  PoseTransferNetOptions options{16, 32, 32};
+  options.facing_check = true;
+  PoseTransferNet net(Humanoid24Tree(), options);
+  const StepLosses l = ComputeLabelLosses(net, batch, {});
+  // An untrained head scores about 0: the cross-entropy of a coin toss.
+  EXPECT_NEAR(l.facing_check.item<double>(), std::log(2.0), 0.2);
+  l.facing_check.backward();
+  for (const auto& named : net->named_children()) {
+    double norm = 0;
+    for (const auto& p : named.value()->parameters()) {
+      if (p.grad().defined()) norm += p.grad().abs().sum().item<double>();
+    }
+    if (named.key() == "facing_check_head") {
+      EXPECT_GT(norm, 0.0);
+    } else {
+      EXPECT_EQ(norm, 0.0) << named.key();
+    }
+  }
+}
+
+// Outside training, an estimated facing that the check rejects is turned round, and the
+// keypoints are those detected with the turned facing; a given facing stays as it is.
+TEST(PoseTransferNet, FacingCheckTurnsARejectedEstimateRound) {
+  PoseTransferNetOptions options{16, 32, 32};
+  options.facing_points = 32;
+  options.facing_check = true;
+  PoseTransferNet net(Humanoid24Tree(), options);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const at::Tensor points = at::rand({2, 200, 3}) - 0.5;
+  auto last = net->named_modules()["facing_check_head"]->as<torch::nn::Sequential>()->ptr<torch::nn::LinearImpl>(2);
+  auto check_says = [&](double logit) {
+    last->weight.zero_();
+    last->bias.fill_(logit);
+  };
+  check_says(5.0);
+  const MeshAnalysis kept = net->Analyze(points);
+  EXPECT_TRUE((kept.facing_check > 0).all().item<bool>());
+  check_says(-5.0);
+  const MeshAnalysis turned = net->Analyze(points);
+  EXPECT_LT((turned.facing + kept.facing).abs().max().item<double>(), 1e-6);
+  const MeshAnalysis with_turned = net->Analyze(points, -kept.facing);
+  EXPECT_LT((turned.keypoints - with_turned.keypoints).abs().max().item<double>(), 1e-6);
+  EXPECT_GT((turned.keypoints - kept.keypoints).abs().max().item<double>(), 1e-4);
+  EXPECT_TRUE(with_turned.facing.equal(-kept.facing));  // given: not turned again
+
+  options.keypoint_neighbours = 0;  // the check reads the detector's own encoder
+  EXPECT_THAT(options.Validate(), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 // The second detector stage starts as the identity on the first stage's keypoints and
@@ -565,6 +623,7 @@ TEST(ModelRepository, NetworkSettingsTravelInTheManifest) {
   options.facing_neighbours = 4;
   options.surface_samples = 512;
   options.keypoint_refinement = true;
+  options.facing_check = true;
   PoseTransferNet net(Humanoid24Tree(), options);
   PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v1, PublishModelVersion(root, "h", net, "{}", "{}"));
   PT_ASSERT_OK_AND_ASSIGN(LoadedModel loaded, LoadModelVersion(v1.directory));
@@ -572,6 +631,7 @@ TEST(ModelRepository, NetworkSettingsTravelInTheManifest) {
   EXPECT_EQ(loaded.net->options().facing_neighbours, 4);
   EXPECT_EQ(loaded.net->options().surface_samples, 512);
   EXPECT_TRUE(loaded.net->options().keypoint_refinement);
+  EXPECT_TRUE(loaded.net->options().facing_check);
   const std::string manifest_path = v1.directory + "/manifest.json";
   PT_ASSERT_OK_AND_ASSIGN(const std::string text, ReadFileBytes(manifest_path, 1 << 20));
   nlohmann::json manifest = nlohmann::json::parse(text);
@@ -579,12 +639,14 @@ TEST(ModelRepository, NetworkSettingsTravelInTheManifest) {
   manifest["network"].erase("facing_neighbours");
   manifest["network"].erase("surface_samples");
   manifest["network"].erase("keypoint_refinement");
+  manifest["network"].erase("facing_check");
   ASSERT_TRUE(WriteFileAtomically(manifest_path, manifest.dump()).ok());
   PT_ASSERT_OK_AND_ASSIGN(LoadedModel old, LoadModelVersion(v1.directory));
   EXPECT_EQ(old.net->options().facing_points, 256);
   EXPECT_EQ(old.net->options().facing_neighbours, 8);
   EXPECT_EQ(old.net->options().surface_samples, 0);  // older models read the vertices
   EXPECT_FALSE(old.net->options().keypoint_refinement);
+  EXPECT_FALSE(old.net->options().facing_check);
   for (const auto& [key, bad] : {std::pair{"facing_points", 3}, {"surface_samples", 8}}) {
     nlohmann::json damaged = manifest;
     damaged["network"][key] = bad;
@@ -714,6 +776,7 @@ TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
   config.data = "d";
   config.name = "q";
   config.net.keypoint_refinement = !config.net.keypoint_refinement;
+  config.net.facing_check = true;
   config.init_from = "models/humanoid/1";
   config.loss.facing = 0;
   config.augment.head_cut = 0.25;
@@ -721,7 +784,7 @@ TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
   EXPECT_EQ(TrainCommand(config),
             absl::StrCat("posetransfer-train --preset default --data d --species humanoid --name q --seed 1 "
                          "--keypoint_refinement ", config.net.keypoint_refinement ? 1 : 0,
-                         " --init_from models/humanoid/1 --head_cut 0.25 --lower_crop 0.125 --facing_weight 0"));
+                         " --facing_check 1 --init_from models/humanoid/1 --head_cut 0.25 --lower_crop 0.125 --facing_weight 0"));
 }
 
 // A second run on a work dir in use is refused before it touches anything; once the
