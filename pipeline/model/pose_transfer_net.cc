@@ -234,7 +234,8 @@ at::Tensor PoseTransferNetImpl::FacingLogits(const at::Tensor& points) {
       std::get<0>(facing_encoder_->forward(at::cat({p, local}, -1)).max(1)));
 }
 
-at::Tensor PoseTransferNetImpl::FacingCheckLogits(const at::Tensor& points, const at::Tensor& facing) {
+at::Tensor PoseTransferNetImpl::FacingCheckLogits(const at::Tensor& points,
+                                                  const at::Tensor& facing) {
   TORCH_CHECK(facing_check_head_, "FacingCheckLogits: the network has no facing check");
   at::Tensor global;
   {
@@ -345,7 +346,9 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
     }
     detector_reads = own_encoder && samples.defined() ? at::matmul(samples, R) : aligned;
     in = KeypointFeatures(detector_reads, m);
-    if (facing_check_head_) m.facing_check = facing_check_head_->forward(in.global.detach()).squeeze(-1);
+    if (facing_check_head_) {
+      m.facing_check = facing_check_head_->forward(in.global.detach()).squeeze(-1);
+    }
   };
   align(facing.defined() ? facing : m.facing.detach());
   // An estimated facing that the check rejects is turned round (its rows only).

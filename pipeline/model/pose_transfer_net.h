@@ -67,8 +67,9 @@ struct MeshAnalysis {
   at::Tensor facing_logits;  // (B, kFacingBins) scores of yaw bins (bin b centred at
                              // -pi + (b + 0.5) * 2 pi / kFacingBins)
   at::Tensor facing_check;   // (B,) logit that the points turned by `facing` face +Z
-                             // (where options().facing_check; else undefined)
-  bool turned_round = false;  // the check turned the facing estimate round (some row)
+                             // (where options().facing_check; else undefined). When
+                             // the check turned an estimate round, `facing` is the
+                             // turned one and facing_logits the facing network's.
 };
 
 /// Facing is classified into yaw bins (a front/back ambiguity then shows as two peaks

@@ -53,9 +53,9 @@ at::Tensor CenteredSquaredError(const at::Tensor& a, const at::Tensor& b);
 StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
                          const LossWeights& weights);
 
-/// The label phase: the `keypoint`, `skin`, `facing` and `facing_check` terms of ComputeLosses (the
-/// detector aligned by the jittered labelled facing); no transfer is run, the cycle, self
-/// and edge terms are zero.
+/// The label phase: the `keypoint`, `skin`, `facing` and `facing_check` terms of
+/// ComputeLosses (the detector aligned by the jittered labelled facing); no transfer is
+/// run, the cycle, self and edge terms are zero.
 StepLosses ComputeLabelLosses(PoseTransferNet& net, const TrainingBatch& batch,
                               const LossWeights& weights);
 

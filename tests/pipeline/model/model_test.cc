@@ -288,7 +288,9 @@ TEST(PoseTransferNet, FacingCheckTurnsARejectedEstimateRound) {
   net->eval();
   torch::NoGradGuard no_grad;
   const at::Tensor points = at::rand({2, 200, 3}) - 0.5;
-  auto last = net->named_modules()["facing_check_head"]->as<torch::nn::Sequential>()->ptr<torch::nn::LinearImpl>(2);
+  auto last = net->named_modules()["facing_check_head"]
+                  ->as<torch::nn::Sequential>()
+                  ->ptr<torch::nn::LinearImpl>(2);
   auto check_says = [&](double logit) {
     last->weight.zero_();
     last->bias.fill_(logit);
@@ -784,7 +786,8 @@ TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
   EXPECT_EQ(TrainCommand(config),
             absl::StrCat("posetransfer-train --preset default --data d --species humanoid --name q --seed 1 "
                          "--keypoint_refinement ", config.net.keypoint_refinement ? 1 : 0,
-                         " --facing_check 1 --init_from models/humanoid/1 --head_cut 0.25 --lower_crop 0.125 --facing_weight 0"));
+                         " --facing_check 1 --init_from models/humanoid/1 --head_cut 0.25"
+                         " --lower_crop 0.125 --facing_weight 0"));
 }
 
 // A second run on a work dir in use is refused before it touches anything; once the
