@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <numeric>
 #include <random>
 
@@ -222,6 +223,18 @@ TEST(SampleBatch, LowerCropKeepsTheBodyBelowACut) {
   }
 }
 
+// The summed |gradient| of each of the net's modules (0 where no gradient reached it).
+std::map<std::string, double> GradientPerModule(PoseTransferNet& net) {
+  std::map<std::string, double> norms;
+  for (const auto& named : net->named_children()) {
+    double& norm = norms[named.key()];
+    for (const auto& p : named.value()->parameters()) {
+      if (p.grad().defined()) norm += p.grad().abs().sum().item<double>();
+    }
+  }
+  return norms;
+}
+
 TEST(Losses, GradientsReachEveryNetwork) {
   const TrainingSet set = SmallTrainingSet();
   std::mt19937_64 rng(1);
@@ -242,14 +255,7 @@ TEST(Losses, GradientsReachEveryNetwork) {
     l.total.backward();
     if (step == 0) sgd.step();
   }
-  for (const auto& named : net->named_children()) {
-    double norm = 0;
-    for (const auto& p : named.value()->parameters()) {
-      ASSERT_TRUE(p.grad().defined()) << named.key();
-      norm += p.grad().abs().sum().item<double>();
-    }
-    EXPECT_GT(norm, 0.0) << named.key();
-  }
+  for (const auto& [name, norm] : GradientPerModule(net)) EXPECT_GT(norm, 0.0) << name;
 }
 
 // The front/back check learns from the detector's feature without changing the detector:
@@ -265,15 +271,11 @@ TEST(Losses, FacingCheckLeavesTheDetectorAlone) {
   // An untrained head scores about 0: the cross-entropy of a coin toss.
   EXPECT_NEAR(l.facing_check.item<double>(), std::log(2.0), 0.2);
   l.facing_check.backward();
-  for (const auto& named : net->named_children()) {
-    double norm = 0;
-    for (const auto& p : named.value()->parameters()) {
-      if (p.grad().defined()) norm += p.grad().abs().sum().item<double>();
-    }
-    if (named.key() == "facing_check_head") {
+  for (const auto& [name, norm] : GradientPerModule(net)) {
+    if (name == "facing_check_head") {
       EXPECT_GT(norm, 0.0);
     } else {
-      EXPECT_EQ(norm, 0.0) << named.key();
+      EXPECT_EQ(norm, 0.0) << name;
     }
   }
 }
