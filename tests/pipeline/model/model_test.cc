@@ -255,6 +255,9 @@ TEST(Losses, GradientsReachEveryNetwork) {
     l.total.backward();
     if (step == 0) sgd.step();
   }
+  for (const auto& p : net->named_parameters()) {
+    ASSERT_TRUE(p.value().grad().defined()) << p.key();
+  }
   for (const auto& [name, norm] : GradientPerModule(net)) EXPECT_GT(norm, 0.0) << name;
 }
 
