@@ -226,10 +226,12 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
   }
 }
 
-at::Tensor PoseTransferNetImpl::FacingLogits(const at::Tensor& points) {
+at::Tensor PoseTransferNetImpl::FacingLogits(const at::Tensor& points,
+                                             const at::Tensor& neighbours) {
   const at::Tensor p = EvenlySpaced(points, options_.facing_points);
-  const at::Tensor local =
-      std::get<0>(facing_edges_->forward(EdgeInputs(p, options_.facing_neighbours)).max(2));
+  at::Tensor found = neighbours;
+  const at::Tensor local = std::get<0>(
+      facing_edges_->forward(EdgeInputs(p, options_.facing_neighbours, &found)).max(2));
   return facing_head_->forward(
       std::get<0>(facing_encoder_->forward(at::cat({p, local}, -1)).max(1)));
 }
@@ -255,7 +257,12 @@ at::Tensor PoseTransferNetImpl::FacingLogProbsOverTurns(const at::Tensor& points
   for (int64_t o = 0; o < subsets; ++o) {
     parts.push_back(subsets == 1 ? points : points.slice(1, o, n, stride).narrow(1, 0, m));
   }
-  const at::Tensor stacked = at::stack(parts).unsqueeze(0);  // (1, S, B, m, 3)
+  // (1, S, B, m', 3) with m' = min(m, n): what FacingLogits reads of each subset. A turn
+  // about +Y leaves every point's nearest others as they were: found once for all turns.
+  const at::Tensor stacked = EvenlySpaced(at::cat(parts), m).view({1, subsets, b, -1, 3});
+  const at::Tensor neighbours =
+      NearestNeighbours(stacked.flatten(0, 2), std::min<int64_t>(options_.facing_neighbours,
+                                                                 stacked.size(3) - 1));
   at::Tensor sum = at::zeros({b, kFacingBins}, points.options());
   // Two turns per batch: the network's cost grows faster than its batch beyond that.
   constexpr size_t kTurnsPerBatch = 2;
@@ -269,9 +276,11 @@ at::Tensor PoseTransferNetImpl::FacingLogProbsOverTurns(const at::Tensor& points
       turns.push_back(YawRotation(cs).transpose(-1, -2));
     }
     const int64_t count = static_cast<int64_t>(turns.size());
-    // (T, S, B, m, 3): every subset in each of these turns, one batch for the network.
+    // (T, S, B, m', 3): every subset in each of these turns, one batch for the network.
     const at::Tensor turned = at::matmul(stacked, at::cat(turns, 0).view({count, 1, 1, 3, 3}));
-    const at::Tensor log_p = at::log_softmax(FacingLogits(turned.flatten(0, 2)), -1)
+    const at::Tensor log_p = at::log_softmax(FacingLogits(turned.flatten(0, 2),
+                                                          neighbours.repeat({count, 1, 1})),
+                                             -1)
                                  .view({count, subsets, b, kFacingBins})
                                  .mean(1);
     // Turn t moves bin i to bin i + shift: its score for bin i sits at i + shift.
@@ -342,7 +351,7 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
     const at::Tensor aligned = at::matmul(points, R);
     if (encode_points || !own_encoder) {
       m.local = local_->forward(aligned);
-      m.global = std::get<0>(global_->forward(m.local).max(1));
+      m.global = std::get<0>(global_->forward(EvenlySpaced(m.local, kPooledPoints)).max(1));
     }
     detector_reads = own_encoder && samples.defined() ? at::matmul(samples, R) : aligned;
     in = KeypointFeatures(detector_reads, m);
@@ -429,7 +438,8 @@ at::Tensor PoseTransferNetImpl::Skin(const MeshAnalysis& mesh) {
 
 at::Tensor PoseTransferNetImpl::Refine(const MeshAnalysis& source, const at::Tensor& coarse) {
   // The coarse shape's own global feature tells the refiner which pose it is in.
-  const at::Tensor coarse_global = std::get<0>(global_->forward(local_->forward(coarse)).max(1));
+  const at::Tensor coarse_global = std::get<0>(
+      global_->forward(local_->forward(EvenlySpaced(coarse, kPooledPoints))).max(1));
   return ForwardWithMeshFeatures(
       refine_head_, {coarse, source.points, source.local, source.global, coarse_global});
 }

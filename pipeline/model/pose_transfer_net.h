@@ -58,7 +58,7 @@ struct PoseTransferNetOptions {
 struct MeshAnalysis {
   at::Tensor points;     // (B, N, 3)
   at::Tensor local;      // (B, N, local_width) per-point features
-  at::Tensor global;     // (B, global_width)
+  at::Tensor global;     // (B, global_width), max-pooled over up to kPooledPoints points
   at::Tensor keypoints;  // (B, K, 3) the tree's joints
   at::Tensor coarse_keypoints;  // (B, K, 3) the first stage's, where keypoint_refinement
                                 // (else undefined)
@@ -90,6 +90,10 @@ inline constexpr double kFacingMinConfidence = 0.5;
 inline constexpr double kFacingCheckThreshold = 0.0;
 /// Points the keypoint detector's edge encoder sees (evenly spaced in input order).
 inline constexpr int64_t kKeypointPoints = 1024;
+/// Points whose per-point features the shared encoder's global feature max-pools (evenly
+/// spaced in input order): as many as a training mesh has at most, so a large mesh's
+/// global feature comes from as many points as in training, at a fraction of the cost.
+inline constexpr int64_t kPooledPoints = 1024;
 static_assert(kFacingBins % kFacingTurns == 0 && kFacingTurns % 2 == 0);
 
 class PoseTransferNetImpl : public torch::nn::Module {
@@ -124,7 +128,9 @@ class PoseTransferNetImpl : public torch::nn::Module {
 
   /// Scores (B, kFacingBins) of the facing yaw bins of points (B, N, 3), from local
   /// k-NN geometry of up to options().facing_points of them (evenly spaced in input order).
-  at::Tensor FacingLogits(const at::Tensor& points);
+  /// `neighbours` (B, M, k), when defined, are those points' nearest others (e.g. of the
+  /// same points before a turn about +Y, which leaves them as they were).
+  at::Tensor FacingLogits(const at::Tensor& points, const at::Tensor& neighbours = at::Tensor());
 
   /// The front/back check's logits (B,) for points (B, N, 3) turned by `facing` (B, 2):
   /// that the turned points face +Z. The detector's encoder runs without gradient (the

@@ -374,6 +374,29 @@ TEST(PoseTransferNet, NearestNeighboursMatchBruteForce) {
   EXPECT_TRUE(found.equal(expected));
 }
 
+// A turn about +Y keeps each point's nearest others, so the facing ensemble finds them
+// once for all its turns: given the unturned points' neighbours, the facing network scores
+// turned points as it does finding their own.
+TEST(PoseTransferNet, FacingLogitsTakeNeighboursFoundBeforeATurn) {
+  PoseTransferNetOptions options{16, 32, 32};
+  options.facing_points = 64;
+  PoseTransferNet net(Humanoid24Tree(), options);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  torch::manual_seed(5);
+  const at::Tensor points = at::rand({2, 64, 3}) - 0.5;
+  const double angle = 2.0;
+  const at::Tensor turn =
+      at::tensor({static_cast<float>(std::cos(angle)), static_cast<float>(std::sin(angle))}).view({1, 2});
+  const at::Tensor turned = at::matmul(points, YawRotation(turn).transpose(-1, -2));
+  const at::Tensor before = NearestNeighbours(points, options.facing_neighbours);
+  EXPECT_TRUE(NearestNeighbours(turned, options.facing_neighbours).equal(before));
+  EXPECT_LT((net->FacingLogits(turned, before) - net->FacingLogits(turned)).abs().max().item<double>(),
+            1e-5);
+  // Not a no-op: the unturned points score differently.
+  EXPECT_GT((net->FacingLogits(points) - net->FacingLogits(turned)).abs().max().item<double>(), 1e-4);
+}
+
 // The facing estimate of a large point set averages its interleaved subsets: with four
 // subsets' worth of points it is the mean of the four subsets' own estimates.
 TEST(PoseTransferNet, FacingEstimateAveragesInterleavedSubsets) {
