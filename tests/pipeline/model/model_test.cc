@@ -397,6 +397,22 @@ TEST(PoseTransferNet, FacingLogitsTakeNeighboursFoundBeforeATurn) {
   EXPECT_GT((net->FacingLogits(points) - net->FacingLogits(turned)).abs().max().item<double>(), 1e-4);
 }
 
+// The shared encoder's global feature pools kPooledPoints evenly spaced points of a larger
+// mesh (as many as a training mesh has): the same feature as those points alone give,
+// while every point keeps its own per-point features.
+TEST(PoseTransferNet, GlobalFeaturePoolsEvenlySpacedPoints) {
+  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+  net->eval();
+  torch::NoGradGuard no_grad;
+  torch::manual_seed(6);
+  const at::Tensor points = at::rand({1, 3 * kPooledPoints + 5, 3}) - 0.5;
+  const at::Tensor facing = at::tensor({1.0f, 0.0f}).view({1, 2});
+  const MeshAnalysis all = net->Analyze(points, facing);
+  const MeshAnalysis pooled = net->Analyze(EvenlySpaced(points, kPooledPoints), facing);
+  EXPECT_EQ(all.local.size(1), points.size(1));
+  EXPECT_LT((all.global - pooled.global).abs().max().item<double>(), 1e-6);
+}
+
 // The facing estimate of a large point set averages its interleaved subsets: with four
 // subsets' worth of points it is the mean of the four subsets' own estimates.
 TEST(PoseTransferNet, FacingEstimateAveragesInterleavedSubsets) {
