@@ -1,9 +1,10 @@
-add_library(posetransfer_testing STATIC testing/temp_paths.cc testing/test_meshes.cc)
+add_library(posetransfer_testing STATIC testing/temp_paths.cc testing/test_meshes.cc
+  testing/zero_ad_files.cc)
 target_include_directories(posetransfer_testing PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(posetransfer_testing PRIVATE
   POSETRANSFER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(posetransfer_testing
-  PUBLIC posetransfer_geometry GTest::gmock absl::status absl::statusor)
+  PUBLIC posetransfer_geometry posetransfer_codec GTest::gmock absl::status absl::statusor)
 
 # One binary per pipeline module keeps start-up (torch loads ~290 libraries) rare.
 function(posetransfer_add_test name)
@@ -39,11 +40,13 @@ posetransfer_add_test(codec_test LABEL notorch
     pipeline/codec/mesh_file_test.cc
     pipeline/codec/obj_io_test.cc
     pipeline/codec/ply_io_test.cc
+    pipeline/codec/zero_ad_model_test.cc
   LIBS posetransfer_codec nlohmann_json::nlohmann_json)
 
 posetransfer_add_test(data_render_test LABEL notorch
   SOURCES
     pipeline/data/mesh_record_test.cc
+    pipeline/data/zero_ad_character_test.cc
     pipeline/render/rasterizer_test.cc
   LIBS posetransfer_data posetransfer_render)
 

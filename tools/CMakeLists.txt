@@ -17,3 +17,7 @@ if(POSETRANSFER_WITH_TORCH)
   target_link_libraries(posetransfer-train PRIVATE posetransfer_train posetransfer_common
     nlohmann_json::nlohmann_json absl::flags absl::flags_parse absl::flags_reflection absl::strings)
 endif()
+
+add_executable(posetransfer-triplets triplets_main.cc)
+target_link_libraries(posetransfer-triplets PRIVATE posetransfer_data posetransfer_common
+  absl::flags absl::flags_parse absl::strings absl::str_format)

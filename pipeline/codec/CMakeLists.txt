@@ -1,5 +1,6 @@
 # The only library that includes Draco (and tinygltf).
 add_library(posetransfer_codec draco_codec.cc gltf_scene.cc mesh_file.cc obj_io.cc ply_io.cc
+  zero_ad_model.cc
   tiny_gltf_implementation.cc)
 target_compile_definitions(posetransfer_codec PRIVATE TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE
   TINYGLTF_NO_EXTERNAL_IMAGE)
