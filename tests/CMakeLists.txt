@@ -46,6 +46,7 @@ posetransfer_add_test(codec_test LABEL notorch
 posetransfer_add_test(data_render_test LABEL notorch
   SOURCES
     pipeline/data/mesh_record_test.cc
+    pipeline/data/zero_ad_biped_test.cc
     pipeline/data/zero_ad_character_test.cc
     pipeline/render/rasterizer_test.cc
   LIBS posetransfer_data posetransfer_render)

@@ -18,6 +18,6 @@ if(POSETRANSFER_WITH_TORCH)
     nlohmann_json::nlohmann_json absl::flags absl::flags_parse absl::flags_reflection absl::strings)
 endif()
 
-add_executable(posetransfer-triplets triplets_main.cc)
-target_link_libraries(posetransfer-triplets PRIVATE posetransfer_data posetransfer_common
+add_executable(posetransfer-zeroad zeroad_main.cc)
+target_link_libraries(posetransfer-zeroad PRIVATE posetransfer_data posetransfer_common
   absl::flags absl::flags_parse absl::strings absl::str_format)

@@ -19,11 +19,16 @@
 #include "absl/flags/usage.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 #include "pipeline/common/file_io.h"
 #include "pipeline/train/trainer.h"
 
 ABSL_FLAG(std::string, config, "", "JSON file of settings (flag names -> values); flags override it.");
 ABSL_FLAG(std::string, data, "", "posetransfer-synth data set (required).");
+ABSL_FLAG(std::string, extra_data, "",
+          "More training identities: comma-separated roots whose train/ folders hold mesh "
+          "records of the species' tree (posetransfer-zeroad train); validation stays on "
+          "--data.");
 ABSL_FLAG(std::string, species, "humanoid", "humanoid or quadruped.");
 ABSL_FLAG(std::string, preset, "default", "quick (minutes, for tests) or default.");
 ABSL_FLAG(std::string, model_root, "models", "Model repository root to publish into.");
@@ -130,6 +135,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   config->data = absl::GetFlag(FLAGS_data);
+  config->extra_data = absl::StrSplit(absl::GetFlag(FLAGS_extra_data), ',', absl::SkipEmpty());
   config->species = absl::GetFlag(FLAGS_species);
   config->model_root = absl::GetFlag(FLAGS_model_root);
   config->name = absl::GetFlag(FLAGS_name);

@@ -7,7 +7,10 @@
 // maps bone-frame points to model-frame points, x' = R x + t. A PMD stores its vertices
 // in the bind pose, with every bone's bind state; a PSA stores, for every frame, every
 // bone's state in the model frame (not relative to its parent), for the bones of one
-// skeleton in that skeleton's order, the same order as the PMDs skinned to it.
+// skeleton in that skeleton's order, the same order as the PMDs skinned to it. The files
+// are left-handed: read as they are, a character faces -Z with its left on +X and its
+// triangles wind clockwise seen from outside. MirrorZeroAdToRightHanded turns results into
+// the pipeline's frame (pipeline/geometry/mesh.h).
 #ifndef POSETRANSFER_PIPELINE_CODEC_ZERO_AD_MODEL_H_
 #define POSETRANSFER_PIPELINE_CODEC_ZERO_AD_MODEL_H_
 
@@ -54,6 +57,14 @@ struct ZeroAdAnimation {
   /// frames[f][b]: bone b's state at frame f, model frame.
   std::vector<std::vector<BoneState>> frames;
 };
+
+/// Mirrors model-frame positions (rows x, y, z) into the pipeline's right-handed frame:
+/// z -> -z, so that a character faces +Z with its left on +X, and faces kept in their
+/// order wind counter-clockwise seen from outside.
+template <typename Rows>
+void MirrorZeroAdToRightHanded(Rows* rows) {
+  rows->col(2) *= -1;
+}
 
 /// Parses PMD bytes. InvalidArgument for a bad magic or version, a truncated body,
 /// non-finite numbers, face or bone indices out of range, or a vertex of a skinned model

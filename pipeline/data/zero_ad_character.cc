@@ -100,6 +100,7 @@ absl::StatusOr<Mesh> ZeroAdCharacter::Posed(const std::vector<BoneState>& pose,
     }
   }
   mesh.V *= scale;
+  MirrorZeroAdToRightHanded(&mesh.V);
   mesh.F = faces_;
   return mesh;
 }

@@ -26,11 +26,14 @@ class ZeroAdCharacter {
       ZeroAdModel body, std::vector<std::pair<std::string, ZeroAdModel>> props);
 
   int num_bones() const { return static_cast<int>(body_.bind_states.size()); }
+  /// The body, its coincident vertices merged.
+  const ZeroAdModel& body() const { return body_; }
   /// Vertices of every posed mesh: the body's merged vertices, then each prop's.
   int num_vertices() const { return num_vertices_; }
 
   /// The character with its bones in `pose` (B states, model frame), every position
-  /// times `scale`: #V by 3 in the order above, and the merged faces.
+  /// times `scale` and mirrored into the pipeline's frame (MirrorZeroAdToRightHanded:
+  /// +Y up, facing +Z): #V by 3 in the order above, and the merged faces.
   /// InvalidArgument for a pose of the wrong size.
   absl::StatusOr<Mesh> Posed(const std::vector<BoneState>& pose, float scale) const;
 

@@ -279,6 +279,9 @@ std::string TrainCommand(const TrainConfig& config) {
   add("keypoint_refinement", config.net.keypoint_refinement, preset->net.keypoint_refinement);
   add("facing_check", config.net.facing_check, preset->net.facing_check);
   if (!config.init_from.empty()) absl::StrAppend(&command, " --init_from ", config.init_from);
+  if (!config.extra_data.empty()) {
+    absl::StrAppend(&command, " --extra_data ", absl::StrJoin(config.extra_data, ","));
+  }
   add("surface_fraction", config.augment.surface_fraction, preset->augment.surface_fraction);
   add("max_tilt", config.augment.max_tilt_degrees, preset->augment.max_tilt_degrees);
   add("head_cut", config.augment.head_cut, preset->augment.head_cut);
@@ -395,7 +398,8 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   at::set_num_threads(config.threads > 0 ? config.threads : UsableCpuCount());
   KeepFreedMemoryForReuse();
   at::manual_seed(config.seed);
-  PT_ASSIGN_OR_RETURN(const TrainingSet set, TrainingSet::Load(config.data, config.species));
+  PT_ASSIGN_OR_RETURN(const TrainingSet set,
+                      TrainingSet::Load(config.data, config.species, config.extra_data));
   PT_ASSIGN_OR_RETURN(const KinematicTree* tree, StandardTree(set.tree));
   say(absl::StrFormat("training %s on %d %s identities (%s)", config.name,
                       set.identities.size(), config.species, set.tree));

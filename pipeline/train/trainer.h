@@ -21,6 +21,9 @@ namespace posetransfer::pipeline {
 struct TrainConfig {
   std::string preset = "default";
   std::string data;               // posetransfer-synth root
+  /// More training identities: roots whose train/ folders hold mesh records of the same
+  /// tree (e.g. posetransfer-zeroad train); validation stays on `data`'s lists.
+  std::vector<std::string> extra_data;
   std::string species = "humanoid";
   std::string model_root = "models";
   std::string name;               // model name; defaults to the species

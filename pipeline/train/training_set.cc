@@ -9,6 +9,7 @@
 #include <ATen/ATen.h>
 #include <Eigen/Geometry>
 
+#include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/common/status_macros.h"
@@ -111,40 +112,55 @@ std::vector<int> BelowHeight(const Vertices& points, std::vector<int> candidates
 }  // namespace
 
 absl::StatusOr<TrainingSet> TrainingSet::Load(const std::string& root,
-                                              const std::string& species) {
+                                              const std::string& species,
+                                              const std::vector<std::string>& extra_roots) {
   TrainingSet set;
-  const fs::path train = fs::path(root) / "train";
-  if (!fs::is_directory(train)) {
-    return absl::NotFoundError(absl::StrCat("no training meshes under ", train.string()));
-  }
-  std::vector<fs::path> dirs;
-  for (const auto& entry : fs::directory_iterator(train)) {
-    if (entry.is_directory()) dirs.push_back(entry.path());
-  }
-  std::sort(dirs.begin(), dirs.end());
-  for (const fs::path& dir : dirs) {
-    std::vector<std::string> bases;
-    for (const auto& entry : fs::directory_iterator(dir)) {
-      if (entry.path().extension() == ".drc") {
-        bases.push_back((entry.path().parent_path() / entry.path().stem()).string());
-      }
+  std::vector<std::string> roots = {root};
+  roots.insert(roots.end(), extra_roots.begin(), extra_roots.end());
+  absl::flat_hash_set<std::string> ids;
+  for (const std::string& r : roots) {
+    const fs::path train = fs::path(r) / "train";
+    if (!fs::is_directory(train)) {
+      return absl::NotFoundError(absl::StrCat("no training meshes under ", train.string()));
     }
-    std::sort(bases.begin(), bases.end());
-    TrainingIdentity identity;
-    for (const std::string& base : bases) {
-      PT_ASSIGN_OR_RETURN(MeshLabels labels, ReadMeshLabels(base));
-      if (labels.species != species) break;
-      PT_ASSIGN_OR_RETURN(AttributedMesh mesh, ReadMeshFile(base + ".drc"));
-      if (!identity.poses.empty() && mesh.mesh.num_vertices() != identity.poses[0].rows()) {
-        return absl::DataLossError(absl::StrCat(base, ": vertex count differs within identity"));
-      }
-      identity.id = labels.identity;
-      set.tree = labels.tree;
-      if (identity.poses.empty()) identity.faces = mesh.mesh.F;
-      identity.poses.push_back(std::move(mesh.mesh.V));
-      identity.keypoints.push_back(std::move(labels.keypoints));
+    std::vector<fs::path> dirs;
+    for (const auto& entry : fs::directory_iterator(train)) {
+      if (entry.is_directory()) dirs.push_back(entry.path());
     }
-    if (identity.poses.size() >= 2) set.identities.push_back(std::move(identity));
+    std::sort(dirs.begin(), dirs.end());
+    for (const fs::path& dir : dirs) {
+      std::vector<std::string> bases;
+      for (const auto& entry : fs::directory_iterator(dir)) {
+        if (entry.path().extension() == ".drc") {
+          bases.push_back((entry.path().parent_path() / entry.path().stem()).string());
+        }
+      }
+      std::sort(bases.begin(), bases.end());
+      TrainingIdentity identity;
+      for (const std::string& base : bases) {
+        PT_ASSIGN_OR_RETURN(MeshLabels labels, ReadMeshLabels(base));
+        if (labels.species != species) break;
+        if (!set.tree.empty() && labels.tree != set.tree) {
+          return absl::InvalidArgumentError(absl::StrCat(base, " is a ", labels.tree,
+                                                         " mesh; the others are ", set.tree));
+        }
+        PT_ASSIGN_OR_RETURN(AttributedMesh mesh, ReadMeshFile(base + ".drc"));
+        if (!identity.poses.empty() && mesh.mesh.num_vertices() != identity.poses[0].rows()) {
+          return absl::DataLossError(absl::StrCat(base, ": vertex count differs within identity"));
+        }
+        identity.id = labels.identity;
+        set.tree = labels.tree;
+        if (identity.poses.empty()) identity.faces = mesh.mesh.F;
+        identity.poses.push_back(std::move(mesh.mesh.V));
+        identity.keypoints.push_back(std::move(labels.keypoints));
+      }
+      if (identity.poses.size() < 2) continue;
+      if (!ids.insert(identity.id).second) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("identity ", identity.id, " is in two training roots (", dir.string(), ")"));
+      }
+      set.identities.push_back(std::move(identity));
+    }
   }
   if (set.identities.size() < 2) {
     return absl::FailedPreconditionError(absl::StrCat(

@@ -28,9 +28,11 @@ struct TrainingSet {
   std::vector<TrainingIdentity> identities;
 
   /// Reads ROOT/train/<id>/NNNN.drc and the keypoints and identity of each sidecar, for
-  /// the identities of `species` ("humanoid" or "quadruped"). Needs two identities with
-  /// two poses each at least.
-  static absl::StatusOr<TrainingSet> Load(const std::string& root, const std::string& species);
+  /// the identities of `species` ("humanoid" or "quadruped"), from `root` and then from
+  /// each of `extra_roots`. Needs two identities with two poses each at least;
+  /// InvalidArgument when the roots' trees differ or two hold one identity id.
+  static absl::StatusOr<TrainingSet> Load(const std::string& root, const std::string& species,
+                                          const std::vector<std::string>& extra_roots = {});
 };
 
 struct AugmentOptions {

@@ -15,7 +15,7 @@ using ::posetransfer::testing::StatusIs;
 ZeroAdModel Hat() {
   ZeroAdModel hat;
   hat.mesh.V.resize(3, 3);
-  hat.mesh.V << 0, 0, 0, 0.1f, 0, 0, 0, 0.1f, 0;
+  hat.mesh.V << 0, 0, 0, 0.1f, 0, 0, 0, 0.1f, 0.1f;
   hat.mesh.F.resize(1, 3);
   hat.mesh.F << 0, 1, 2;
   return hat;
@@ -42,6 +42,8 @@ TEST(ZeroAdCharacter, MergesCopiesAttachesPropsAndScales) {
   // The hat sits on the head prop point, (-0.5, 1, 0) in this pose, and turns with bone 1.
   EXPECT_TRUE(mesh.V.row(4).isApprox(Eigen::RowVector3f(-1, 2, 0), 1e-6f));
   EXPECT_TRUE(mesh.V.row(5).isApprox(Eigen::RowVector3f(-1, 2.2f, 0), 1e-6f));
+  // The file's left-handed frame is mirrored into the pipeline's: z -> -z.
+  EXPECT_TRUE(mesh.V.row(6).isApprox(Eigen::RowVector3f(-1.2f, 2, -0.2f), 1e-6f));
 }
 
 TEST(ZeroAdCharacter, RefusesUnknownPropPointsAndSkinnedProps) {

@@ -827,11 +827,55 @@ TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
   config.loss.facing = 0;
   config.augment.head_cut = 0.25;
   config.augment.lower_crop = 0.125;
+  config.extra_data = {"e1", "e2"};
   EXPECT_EQ(TrainCommand(config),
             absl::StrCat("posetransfer-train --preset default --data d --species humanoid --name q --seed 1 "
                          "--keypoint_refinement ", config.net.keypoint_refinement ? 1 : 0,
-                         " --facing_check 1 --init_from models/humanoid/1 --head_cut 0.25"
-                         " --lower_crop 0.125 --facing_weight 0"));
+                         " --facing_check 1 --init_from models/humanoid/1 --extra_data e1,e2"
+                         " --head_cut 0.25 --lower_crop 0.125 --facing_weight 0"));
+}
+
+// Two posed meshes of one identity, as another data source writes them: ROOT/train/ID/.
+void WriteIdentity(const std::string& root, const std::string& id, const std::string& tree) {
+  for (int p = 0; p < 2; ++p) {
+    AttributedMesh mesh;
+    mesh.mesh = ::posetransfer::testing::Icosphere(1);
+    MeshLabels labels;
+    labels.identity = id;
+    labels.species = "humanoid";
+    labels.tree = tree;
+    labels.resolution = "train";
+    labels.pose = absl::StrCat("frame#", p);
+    labels.keypoints = Keypoints::Zero(24, 3);
+    const std::string dir = absl::StrCat(root, "/train/", id);
+    std::filesystem::create_directories(dir);
+    ASSERT_TRUE(WriteMeshRecord(absl::StrCat(dir, "/000", p), mesh, labels, {}).ok());
+  }
+}
+
+// --extra_data roots add their identities after the data set's own; a second copy of an
+// identity, another tree or a missing root is refused.
+TEST(TrainingSet, ExtraRootsAddIdentities) {
+  const std::string root = TempDir("extra_roots");
+  ASSERT_TRUE(GenerateSmallDataset(root + "/data").ok());
+  PT_ASSERT_OK_AND_ASSIGN(const TrainingSet own, TrainingSet::Load(root + "/data", "humanoid"));
+  WriteIdentity(root + "/extra", "z_one", "humanoid-24");
+  PT_ASSERT_OK_AND_ASSIGN(const TrainingSet both,
+                          TrainingSet::Load(root + "/data", "humanoid", {root + "/extra"}));
+  ASSERT_EQ(both.identities.size(), own.identities.size() + 1);
+  EXPECT_EQ(both.identities.back().id, "z_one");
+  EXPECT_EQ(both.identities.back().poses.size(), 2u);
+  EXPECT_EQ(both.identities.front().id, own.identities.front().id);
+
+  WriteIdentity(root + "/copy", own.identities.front().id, "humanoid-24");
+  EXPECT_THAT(TrainingSet::Load(root + "/data", "humanoid", {root + "/copy"}).status(),
+              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("two training roots")));
+  WriteIdentity(root + "/other_tree", "z_two", "quadruped-26");
+  EXPECT_THAT(TrainingSet::Load(root + "/data", "humanoid", {root + "/other_tree"}).status(),
+              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("quadruped-26")));
+  EXPECT_THAT(TrainingSet::Load(root + "/data", "humanoid", {root + "/missing"}).status(),
+              StatusIs(absl::StatusCode::kNotFound));
+  std::filesystem::remove_all(root);
 }
 
 // A second run on a work dir in use is refused before it touches anything; once the
