@@ -51,6 +51,13 @@ posetransfer_add_test(data_render_test LABEL notorch
     pipeline/render/rasterizer_test.cc
   LIBS posetransfer_data posetransfer_render)
 
+posetransfer_add_test(zeroad_tool_test LABEL notorch
+  SOURCES tools/zeroad_test.cc
+  LIBS posetransfer_data)
+target_compile_definitions(zeroad_tool_test PRIVATE
+  POSETRANSFER_ZEROAD_BINARY="$<TARGET_FILE:posetransfer-zeroad>")
+add_dependencies(zeroad_tool_test posetransfer-zeroad)
+
 if(POSETRANSFER_WITH_TORCH)
   add_library(posetransfer_testing_torch STATIC testing/random_poses.cc)
   target_link_libraries(posetransfer_testing_torch PUBLIC posetransfer_kinematics)

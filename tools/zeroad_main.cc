@@ -71,17 +71,19 @@ struct NamedCharacter {
 };
 
 struct Clip {
-  std::string name;  // path relative to the animations folder
+  std::string name;  // path relative to the parent of the folder it was found in
   ZeroAdAnimation animation;
 };
+
+// `status` with `where` in front of its message.
+absl::Status At(absl::string_view where, const absl::Status& status) {
+  return absl::Status(status.code(), absl::StrCat(where, ": ", status.message()));
+}
 
 absl::StatusOr<ZeroAdModel> ReadModel(const fs::path& path) {
   PT_ASSIGN_OR_RETURN(const std::string bytes, pipeline::ReadFileBytes(path.string(), kMaxFileBytes));
   absl::StatusOr<ZeroAdModel> model = pipeline::ParseZeroAdModel(bytes);
-  if (!model.ok()) {
-    return absl::Status(model.status().code(),
-                        absl::StrCat(path.string(), ": ", model.status().message()));
-  }
+  if (!model.ok()) return At(path.string(), model.status());
   return model;
 }
 
@@ -112,11 +114,7 @@ absl::StatusOr<std::vector<NamedCharacter>> ReadCharacters(const fs::path& file)
       props.emplace_back(fields[i].substr(0, eq), std::move(prop));
     }
     absl::StatusOr<ZeroAdCharacter> character = ZeroAdCharacter::Make(std::move(body), std::move(props));
-    if (!character.ok()) {
-      return absl::Status(character.status().code(),
-                          absl::StrCat(file.string(), ":", line_number, ": ",
-                                       character.status().message()));
-    }
+    if (!character.ok()) return At(absl::StrCat(file.string(), ":", line_number), character.status());
     characters.push_back({fields[0], *std::move(character)});
   }
   if (characters.size() < 2) {
@@ -151,10 +149,7 @@ absl::StatusOr<std::vector<Clip>> ReadClips(const std::string& dirs, int num_bon
     for (const fs::path& path : paths) {
       PT_ASSIGN_OR_RETURN(const std::string bytes, pipeline::ReadFileBytes(path.string(), kMaxFileBytes));
       absl::StatusOr<ZeroAdAnimation> animation = pipeline::ParseZeroAdAnimation(bytes);
-      if (!animation.ok()) {
-        return absl::Status(animation.status().code(),
-                            absl::StrCat(path.string(), ": ", animation.status().message()));
-      }
+      if (!animation.ok()) return At(path.string(), animation.status());
       if (animation->num_bones != num_bones) {
         ++*skipped;
         continue;

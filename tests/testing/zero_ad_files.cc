@@ -91,4 +91,23 @@ pipeline::ZeroAdModel TwoBoneModel() {
   return model;
 }
 
+pipeline::ZeroAdModel BipedModel() {
+  pipeline::ZeroAdModel body;
+  body.bind_states.resize(46);
+  for (pipeline::BoneState& b : body.bind_states) b.translation = Eigen::Vector3f(0, 3, 0);
+  const std::pair<int, Eigen::Vector3f> origins[] = {
+      {0, {0, 2.2f, 0}},      {1, {0, 2.4f, 0}},     {2, {0, 2.55f, 0}},
+      {3, {0, 2.8f, 0}},      {15, {0, 3.6f, 0}},    {30, {0.2f, 2.3f, 0}},
+      {33, {-0.2f, 2.3f, 0}}, {32, {0.4f, 0.1f, 0}}, {35, {-0.4f, 0.1f, 0}}};
+  for (const auto& [bone, at] : origins) body.bind_states[bone].translation = at;
+  body.mesh.V.resize(5, 3);
+  body.mesh.V << 0.4f, 0, -0.5f, 0.4f, 0, 0.2f, -0.4f, 0, -0.4f, -0.4f, 0, 0.1f, 0, 2.2f, 0;
+  body.mesh.F.resize(2, 3);
+  body.mesh.F << 0, 1, 4, 2, 3, 4;
+  body.bones = {{32, 0, -1, -1}, {32, -1, -1, -1}, {35, -1, -1, -1}, {35, -1, -1, -1},
+                {0, -1, -1, -1}};
+  body.weights = {{0.7f, 0.3f, 0, 0}, {1, 0, 0, 0}, {1, 0, 0, 0}, {1, 0, 0, 0}, {1, 0, 0, 0}};
+  return body;
+}
+
 }  // namespace posetransfer::testing

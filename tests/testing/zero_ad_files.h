@@ -21,6 +21,13 @@ std::string PsaBytes(const pipeline::ZeroAdAnimation& animation);
 /// vertex 0 (same position and skinning); a prop point "head" on bone 1 at (0, 0.5, 0).
 pipeline::ZeroAdModel TwoBoneModel();
 
+/// A 46-bone body (0 A.D.'s biped skeleton) in a file's left-handed frame, facing -Z:
+/// hip, spine, spine1 and chest up the Y axis at 2.2, 2.4, 2.55 and 2.8, the neck at 3.6,
+/// the thighs at (+-0.2, 2.3, 0), the ankles at (+-0.4, 0.1, 0) with two foot vertices
+/// each (the left's foremost at z = -0.5, the right's at -0.4), every other bone at
+/// (0, 3, 0), and a vertex on the hip.
+pipeline::ZeroAdModel BipedModel();
+
 }  // namespace posetransfer::testing
 
 #endif  // POSETRANSFER_TESTS_TESTING_ZERO_AD_FILES_H_

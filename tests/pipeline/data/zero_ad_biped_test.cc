@@ -3,32 +3,12 @@
 #include <gtest/gtest.h>
 
 #include "tests/testing/status_matchers.h"
+#include "tests/testing/zero_ad_files.h"
 
 namespace posetransfer::pipeline {
 namespace {
 
 using ::posetransfer::testing::StatusIs;
-
-// A 46-bone body in a file's (left-handed) frame, facing -Z: torso bones up the Y axis,
-// thighs 0.4 apart, the ankles at height 0.1 with two foot vertices each.
-ZeroAdModel Biped() {
-  ZeroAdModel body;
-  body.bind_states.resize(kZeroAdBipedBones);
-  for (BoneState& b : body.bind_states) b.translation = Eigen::Vector3f(0, 3, 0);
-  const std::pair<int, Eigen::Vector3f> origins[] = {
-      {0, {0, 2.2f, 0}},      {1, {0, 2.4f, 0}},     {2, {0, 2.55f, 0}},
-      {3, {0, 2.8f, 0}},      {15, {0, 3.6f, 0}},    {30, {0.2f, 2.3f, 0}},
-      {33, {-0.2f, 2.3f, 0}}, {32, {0.4f, 0.1f, 0}}, {35, {-0.4f, 0.1f, 0}}};
-  for (const auto& [bone, at] : origins) body.bind_states[bone].translation = at;
-  body.mesh.V.resize(5, 3);
-  body.mesh.V << 0.4f, 0, -0.5f, 0.4f, 0, 0.2f, -0.4f, 0, -0.4f, -0.4f, 0, 0.1f, 0, 2.2f, 0;
-  body.mesh.F.resize(2, 3);
-  body.mesh.F << 0, 1, 4, 2, 3, 4;
-  body.bones = {{32, 0, -1, -1}, {32, -1, -1, -1}, {35, -1, -1, -1}, {35, -1, -1, -1},
-                {0, -1, -1, -1}};
-  body.weights = {{0.7f, 0.3f, 0, 0}, {1, 0, 0, 0}, {1, 0, 0, 0}, {1, 0, 0, 0}, {1, 0, 0, 0}};
-  return body;
-}
 
 // `x` (file frame) scaled and mirrored into the pipeline's frame.
 Eigen::RowVector3d Ours(double x, double y, double z, double scale) {
@@ -36,7 +16,7 @@ Eigen::RowVector3d Ours(double x, double y, double z, double scale) {
 }
 
 TEST(ZeroAdBipedKeypoints, PlacesJointsAsTheGeneratorDoes) {
-  const ZeroAdModel body = Biped();
+  const ZeroAdModel body = testing::BipedModel();
   PT_ASSERT_OK_AND_ASSIGN(const ZeroAdBipedKeypoints rig, ZeroAdBipedKeypoints::Make(body));
   PT_ASSERT_OK_AND_ASSIGN(const Keypoints K, rig.Posed(body.bind_states, 0.5));
   ASSERT_EQ(K.rows(), 24);
@@ -58,7 +38,7 @@ TEST(ZeroAdBipedKeypoints, PlacesJointsAsTheGeneratorDoes) {
 }
 
 TEST(ZeroAdBipedKeypoints, FollowTheirBones) {
-  const ZeroAdModel body = Biped();
+  const ZeroAdModel body = testing::BipedModel();
   PT_ASSERT_OK_AND_ASSIGN(const ZeroAdBipedKeypoints rig, ZeroAdBipedKeypoints::Make(body));
   // The chest turned a quarter turn about +X at its origin: spine3, fixed in the chest,
   // swings from above it to in front of it; the hips stay.
@@ -73,11 +53,11 @@ TEST(ZeroAdBipedKeypoints, FollowTheirBones) {
 }
 
 TEST(ZeroAdBipedKeypoints, RefusesOtherSkeletons) {
-  ZeroAdModel body = Biped();
+  ZeroAdModel body = testing::BipedModel();
   body.bind_states.pop_back();
   EXPECT_THAT(ZeroAdBipedKeypoints::Make(body).status(),
               StatusIs(absl::StatusCode::kInvalidArgument));
-  body = Biped();
+  body = testing::BipedModel();
   body.bones[2] = {0, -1, -1, -1};
   body.bones[3] = {0, -1, -1, -1};
   EXPECT_THAT(ZeroAdBipedKeypoints::Make(body).status(),
