@@ -1,6 +1,5 @@
 #include "pipeline/data/zero_ad_character.h"
 
-#include <cstring>
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
