@@ -116,6 +116,14 @@ size_t VertexTailBytes(uint32_t uv_sets) { return 12 + 8 * size_t{uv_sets}; }
 
 Eigen::Matrix3f RotationMatrix(const BoneState& s) { return s.rotation.toRotationMatrix(); }
 
+// InvalidArgument unless `pose` holds one state per bone of `model`.
+absl::Status CheckPoseSize(const ZeroAdModel& model, const std::vector<BoneState>& pose) {
+  if (pose.size() == model.bind_states.size()) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat("a pose of ", pose.size(),
+                                                 " bones for a model of ",
+                                                 model.bind_states.size()));
+}
+
 }  // namespace
 
 absl::StatusOr<ZeroAdModel> ParseZeroAdModel(absl::string_view bytes, const MeshLimits& limits) {
@@ -215,8 +223,7 @@ absl::StatusOr<ZeroAdModel> ParseZeroAdModel(absl::string_view bytes, const Mesh
 
 absl::StatusOr<ZeroAdAnimation> ParseZeroAdAnimation(absl::string_view bytes) {
   ByteReader in(bytes, "PSA animation");
-  PT_ASSIGN_OR_RETURN(const auto version, in.Header("PSSA", 1, 1));
-  (void)version;
+  PT_RETURN_IF_ERROR(in.Header("PSSA", 1, 1).status());
   PT_ASSIGN_OR_RETURN(const auto name_length, in.U32());
   PT_RETURN_IF_ERROR(in.Skip(name_length));
   PT_RETURN_IF_ERROR(in.Skip(4));  // frame length, unused
@@ -246,11 +253,7 @@ absl::StatusOr<ZeroAdAnimation> ParseZeroAdAnimation(absl::string_view bytes) {
 absl::StatusOr<Vertices> PoseZeroAdModel(const ZeroAdModel& model,
                                          const std::vector<BoneState>& pose) {
   if (model.bind_states.empty()) return model.mesh.V;
-  if (pose.size() != model.bind_states.size()) {
-    return absl::InvalidArgumentError(absl::StrCat("a pose of ", pose.size(),
-                                                   " bones for a model of ",
-                                                   model.bind_states.size()));
-  }
+  PT_RETURN_IF_ERROR(CheckPoseSize(model, pose));
   // Per bone, the skinning transform S B^-1 as a rotation and a translation.
   const size_t num_bones = pose.size();
   std::vector<Eigen::Matrix3f> R(num_bones);
@@ -276,11 +279,7 @@ absl::StatusOr<Vertices> PoseZeroAdModel(const ZeroAdModel& model,
 absl::StatusOr<BoneState> PropPointState(const ZeroAdModel& model, absl::string_view name,
                                          const std::vector<BoneState>& pose) {
   const std::vector<BoneState>& bones = pose.empty() ? model.bind_states : pose;
-  if (bones.size() != model.bind_states.size()) {
-    return absl::InvalidArgumentError(absl::StrCat("a pose of ", pose.size(),
-                                                   " bones for a model of ",
-                                                   model.bind_states.size()));
-  }
+  PT_RETURN_IF_ERROR(CheckPoseSize(model, bones));
   for (const PropPoint& point : model.prop_points) {
     if (point.name != name) continue;
     if (point.bone < 0) return point.state;
