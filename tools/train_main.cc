@@ -64,6 +64,9 @@ ABSL_FLAG(double, head_cut, -1,
 ABSL_FLAG(double, lower_crop, -1,
           "Share of training identities read only below a random height (0.4-0.9 of it: "
           "bodies cut at the knees, waist or chest); 0 = none.");
+ABSL_FLAG(double, extra_share, -1,
+          "With --extra_data: the share of identity draws taken from the extra roots' "
+          "identities (0-1); negative = every identity equally likely.");
 ABSL_FLAG(double, surface_fraction, -1,
           "Override the share of training identities sampled on their surface instead of as "
           "a vertex subset.");
@@ -169,6 +172,7 @@ int main(int argc, char** argv) {
   if (absl::GetFlag(FLAGS_max_tilt) >= 0) config->augment.max_tilt_degrees = absl::GetFlag(FLAGS_max_tilt);
   if (absl::GetFlag(FLAGS_head_cut) >= 0) config->augment.head_cut = absl::GetFlag(FLAGS_head_cut);
   if (absl::GetFlag(FLAGS_lower_crop) >= 0) config->augment.lower_crop = absl::GetFlag(FLAGS_lower_crop);
+  if (absl::GetFlag(FLAGS_extra_share) >= 0) config->augment.extra_share = absl::GetFlag(FLAGS_extra_share);
   if (absl::GetFlag(FLAGS_facing_neighbours) > 0) {
     config->net.facing_neighbours = absl::GetFlag(FLAGS_facing_neighbours);
   }

@@ -140,6 +140,12 @@ absl::Status TrainConfig::Validate() const {
   if (!(augment.lower_crop >= 0 && augment.lower_crop <= 1)) {
     return absl::InvalidArgumentError("lower_crop must be in [0, 1]");
   }
+  if (!(augment.extra_share <= 1)) {
+    return absl::InvalidArgumentError("extra_share must be in [0, 1] (or negative: uniform)");
+  }
+  if (augment.extra_share >= 0 && extra_data.empty()) {
+    return absl::InvalidArgumentError("extra_share needs extra_data (the roots it draws from)");
+  }
   if (min_points != 0 && (min_points < 16 || min_points > points)) {
     return absl::InvalidArgumentError("min_points must be 0 or in [16, points]");
   }
@@ -192,6 +198,7 @@ std::string TrainConfig::ToJson() const {
   if (augment.max_tilt_degrees > 0) j["augment"]["max_tilt_degrees"] = augment.max_tilt_degrees;
   if (augment.head_cut > 0) j["augment"]["head_cut"] = augment.head_cut;
   if (augment.lower_crop > 0) j["augment"]["lower_crop"] = augment.lower_crop;
+  if (augment.extra_share >= 0) j["augment"]["extra_share"] = augment.extra_share;
   if (net.keypoint_refinement) j["network"]["keypoint_refinement"] = true;
   if (net.facing_check) {
     j["network"]["facing_check"] = true;
@@ -286,6 +293,7 @@ std::string TrainCommand(const TrainConfig& config) {
   add("max_tilt", config.augment.max_tilt_degrees, preset->augment.max_tilt_degrees);
   add("head_cut", config.augment.head_cut, preset->augment.head_cut);
   add("lower_crop", config.augment.lower_crop, preset->augment.lower_crop);
+  add("extra_share", config.augment.extra_share, preset->augment.extra_share);
   add("skin_weight", config.loss.skin, preset->loss.skin);
   add("cycle_weight", config.loss.cycle, preset->loss.cycle);
   add("self_weight", config.loss.self, preset->loss.self);

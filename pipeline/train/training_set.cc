@@ -109,6 +109,30 @@ std::vector<int> BelowHeight(const Vertices& points, std::vector<int> candidates
   return candidates;
 }
 
+// An identity index for one side of a quadruple, never `other` (an index, or
+// set.identities.size() for none): uniform over all identities, or, with extra_share >= 0
+// and both groups non-empty, from the extra roots' group with probability extra_share and
+// from the first root's otherwise (AugmentOptions::extra_share). A group holding only
+// `other` gives way to the whole set.
+size_t DrawIdentity(const TrainingSet& set, double extra_share, size_t other,
+                    std::uniform_real_distribution<double>& u, std::mt19937_64& rng) {
+  const size_t all = set.identities.size();
+  size_t begin = 0, end = all;
+  if (extra_share >= 0 && set.extra_begin > 0 && set.extra_begin < all) {
+    if (u(rng) < extra_share) {
+      begin = set.extra_begin;
+    } else {
+      end = set.extra_begin;
+    }
+    if (end - begin == 1 && other == begin) begin = 0, end = all;
+  }
+  const bool skip = other >= begin && other < end;
+  const size_t n = end - begin - (skip ? 1 : 0);
+  size_t i = begin + static_cast<size_t>(u(rng) * n) % n;
+  if (skip && i >= other) ++i;
+  return i;
+}
+
 }  // namespace
 
 absl::StatusOr<TrainingSet> TrainingSet::Load(const std::string& root,
@@ -119,6 +143,7 @@ absl::StatusOr<TrainingSet> TrainingSet::Load(const std::string& root,
   roots.insert(roots.end(), extra_roots.begin(), extra_roots.end());
   absl::flat_hash_set<std::string> ids;
   for (const std::string& r : roots) {
+    if (&r == &roots[1]) set.extra_begin = set.identities.size();
     const fs::path train = fs::path(r) / "train";
     if (!fs::is_directory(train)) {
       return absl::NotFoundError(absl::StrCat("no training meshes under ", train.string()));
@@ -162,6 +187,7 @@ absl::StatusOr<TrainingSet> TrainingSet::Load(const std::string& root,
       set.identities.push_back(std::move(identity));
     }
   }
+  if (extra_roots.empty()) set.extra_begin = set.identities.size();
   if (set.identities.size() < 2) {
     return absl::FailedPreconditionError(absl::StrCat(
         "need at least two ", species, " training identities with two poses each in ", root));
@@ -178,10 +204,8 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
   std::vector<at::Tensor> pts[4], kps[4], world[4], center[4], scale[4];
   std::vector<float> facing_noise[4];
   for (int b = 0; b < batch; ++b) {
-    const size_t n_id = set.identities.size();
-    const size_t i1 = static_cast<size_t>(u(rng) * n_id) % n_id;
-    size_t i2 = static_cast<size_t>(u(rng) * (n_id - 1)) % (n_id - 1);
-    if (i2 >= i1) ++i2;
+    const size_t i1 = DrawIdentity(set, augment.extra_share, set.identities.size(), u, rng);
+    const size_t i2 = DrawIdentity(set, augment.extra_share, i1, u, rng);
     for (int side = 0; side < 2; ++side) {
       const TrainingIdentity& id = set.identities[side == 0 ? i1 : i2];
       const size_t n_pose = id.poses.size();

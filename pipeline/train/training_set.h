@@ -26,6 +26,8 @@ struct TrainingIdentity {
 struct TrainingSet {
   std::string tree;  // e.g. "humanoid-24"
   std::vector<TrainingIdentity> identities;
+  /// identities[extra_begin...] came from Load's extra roots (extra_begin == size(): none).
+  size_t extra_begin = 0;
 
   /// Reads ROOT/train/<id>/NNNN.drc and the keypoints and identity of each sidecar, for
   /// the identities of `species` ("humanoid" or "quadruped"), from `root` and then from
@@ -60,6 +62,12 @@ struct AugmentOptions {
   /// one pose and kept for both of the identity's meshes; drawn after (and combined with)
   /// head_cut. 0 draws nothing from the rng.
   double lower_crop = 0;
+  /// Share of identity draws (two per quadruple) taken from the extra roots' identities
+  /// (TrainingSet::extra_begin onward) instead of the first root's, so a few real
+  /// characters beside many generated ones are seen as often as wanted. Negative: every
+  /// identity is equally likely, and no extra number is drawn from the rng. Ignored when
+  /// either group is empty.
+  double extra_share = -1;
 };
 
 /// One batch of quadruples. Role r: 0 = A (identity 1, pose a: the source), 1 = B

@@ -45,6 +45,7 @@
 namespace posetransfer::pipeline {
 namespace {
 
+using ::posetransfer::testing::IsOk;
 using ::posetransfer::testing::StatusIs;
 
 // Two humanoid identities with three poses each, posed by the generator; with their
@@ -828,11 +829,19 @@ TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
   config.augment.head_cut = 0.25;
   config.augment.lower_crop = 0.125;
   config.extra_data = {"e1", "e2"};
+  config.augment.extra_share = 0.5;
   EXPECT_EQ(TrainCommand(config),
             absl::StrCat("posetransfer-train --preset default --data d --species humanoid --name q --seed 1 "
                          "--keypoint_refinement ", config.net.keypoint_refinement ? 1 : 0,
                          " --facing_check 1 --init_from models/humanoid/1 --extra_data e1,e2"
-                         " --head_cut 0.25 --lower_crop 0.125 --facing_weight 0"));
+                         " --head_cut 0.25 --lower_crop 0.125 --extra_share 0.5 --facing_weight 0"));
+  EXPECT_THAT(config.Validate(), IsOk());
+  config.augment.extra_share = 1.5;
+  EXPECT_THAT(config.Validate(), StatusIs(absl::StatusCode::kInvalidArgument));
+  config.augment.extra_share = 1;
+  config.extra_data.clear();
+  EXPECT_THAT(config.Validate(),
+              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("extra_data")));
 }
 
 // Two posed meshes of one identity, as another data source writes them: ROOT/train/ID/.
@@ -875,6 +884,56 @@ TEST(TrainingSet, ExtraRootsAddIdentities) {
               StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("quadruped-26")));
   EXPECT_THAT(TrainingSet::Load(root + "/data", "humanoid", {root + "/missing"}).status(),
               StatusIs(absl::StatusCode::kNotFound));
+  std::filesystem::remove_all(root);
+}
+
+// AugmentOptions::extra_share draws that share of the quadruples' identities from the
+// extra roots: all of them at 1, none at 0, some of each at 0.5. A group of one identity
+// cannot fill both sides of a quadruple; the second side then comes from the whole set.
+TEST(TrainingSet, ExtraShareDrawsFromTheExtraRoots) {
+  const std::string root = TempDir("extra_share");
+  ASSERT_TRUE(GenerateSmallDataset(root + "/data").ok());
+  WriteIdentity(root + "/extra", "z_one", "humanoid-24");
+  PT_ASSERT_OK_AND_ASSIGN(const TrainingSet one,
+                          TrainingSet::Load(root + "/data", "humanoid", {root + "/extra"}));
+  WriteIdentity(root + "/extra", "z_two", "humanoid-24");
+  PT_ASSERT_OK_AND_ASSIGN(const TrainingSet two,
+                          TrainingSet::Load(root + "/data", "humanoid", {root + "/extra"}));
+  PT_ASSERT_OK_AND_ASSIGN(const TrainingSet own, TrainingSet::Load(root + "/data", "humanoid"));
+  EXPECT_EQ(own.extra_begin, own.identities.size());
+  ASSERT_EQ(two.extra_begin, own.identities.size());
+  ASSERT_EQ(two.identities.size(), own.identities.size() + 2);
+  // The extra identities are spheres with every keypoint at one place; the generated
+  // bodies' keypoints spread out. Counts, per side of each quadruple, the extra ones.
+  auto extra_sides = [](const TrainingBatch& batch, int* both) {
+    int extra = 0;
+    *both = 0;
+    for (int64_t b = 0; b < batch.keypoints[0].size(0); ++b) {
+      int here = 0;
+      for (int role : {0, 2}) {
+        const at::Tensor k = batch.keypoints[role][b];
+        if ((k - k[0]).abs().max().item<float>() < 1e-6f) ++here;
+      }
+      extra += here;
+      *both += here == 2 ? 1 : 0;
+    }
+    return extra;
+  };
+  std::mt19937_64 rng(5);
+  AugmentOptions augment;
+  int both = 0;
+  augment.extra_share = 1;
+  EXPECT_EQ(extra_sides(SampleBatch(two, 32, 64, augment, rng), &both), 64);
+  EXPECT_EQ(both, 32);
+  augment.extra_share = 0;
+  EXPECT_EQ(extra_sides(SampleBatch(two, 32, 64, augment, rng), &both), 0);
+  augment.extra_share = 0.5;
+  const int half = extra_sides(SampleBatch(two, 32, 64, augment, rng), &both);
+  EXPECT_GT(half, 16);
+  EXPECT_LT(half, 48);
+  augment.extra_share = 1;
+  EXPECT_EQ(extra_sides(SampleBatch(one, 32, 64, augment, rng), &both), 32);
+  EXPECT_EQ(both, 0);
   std::filesystem::remove_all(root);
 }
 
