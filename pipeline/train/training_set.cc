@@ -124,7 +124,10 @@ size_t DrawIdentity(const TrainingSet& set, double extra_share, size_t other,
     } else {
       end = set.extra_begin;
     }
-    if (end - begin == 1 && other == begin) begin = 0, end = all;
+    if (end - begin == 1 && other == begin) {
+      begin = 0;
+      end = all;
+    }
   }
   const bool skip = other >= begin && other < end;
   const size_t n = end - begin - (skip ? 1 : 0);
@@ -143,7 +146,6 @@ absl::StatusOr<TrainingSet> TrainingSet::Load(const std::string& root,
   roots.insert(roots.end(), extra_roots.begin(), extra_roots.end());
   absl::flat_hash_set<std::string> ids;
   for (const std::string& r : roots) {
-    if (&r == &roots[1]) set.extra_begin = set.identities.size();
     const fs::path train = fs::path(r) / "train";
     if (!fs::is_directory(train)) {
       return absl::NotFoundError(absl::StrCat("no training meshes under ", train.string()));
@@ -186,8 +188,8 @@ absl::StatusOr<TrainingSet> TrainingSet::Load(const std::string& root,
       }
       set.identities.push_back(std::move(identity));
     }
+    if (&r == &roots.front()) set.extra_begin = set.identities.size();
   }
-  if (extra_roots.empty()) set.extra_begin = set.identities.size();
   if (set.identities.size() < 2) {
     return absl::FailedPreconditionError(absl::StrCat(
         "need at least two ", species, " training identities with two poses each in ", root));
