@@ -440,8 +440,13 @@ at::Tensor PoseTransferNetImpl::Refine(const MeshAnalysis& source, const at::Ten
   // The coarse shape's own global feature tells the refiner which pose it is in.
   const at::Tensor coarse_global = std::get<0>(
       global_->forward(local_->forward(EvenlySpaced(coarse, kPooledPoints))).max(1));
-  return ForwardWithMeshFeatures(
+  const at::Tensor offsets = ForwardWithMeshFeatures(
       refine_head_, {coarse, source.points, source.local, source.global, coarse_global});
+  // Every loss reads the result centred or canonicalised, so nothing holds the refiner to
+  // a mesh's place, and trained ones moved whole results by about their own size. Without
+  // the mean offset the result stays where FK stands it (the source's root), and the
+  // losses are the same.
+  return offsets - offsets.mean(1, /*keepdim=*/true);
 }
 
 }  // namespace posetransfer::pipeline

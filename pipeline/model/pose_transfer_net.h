@@ -154,7 +154,9 @@ class PoseTransferNetImpl : public torch::nn::Module {
   at::Tensor Skin(const MeshAnalysis& mesh);
 
   /// Refinement F^R: offsets dV (B, N, 3) for the coarse LBS result `coarse` (B, N, 3)
-  /// of `source`; the last layer starts at zero, so an untrained refiner is the identity.
+  /// of `source`, with a mean of zero over the N points (a refinement deforms the mesh; it
+  /// does not move it); the last layer starts at zero, so an untrained refiner is the
+  /// identity.
   at::Tensor Refine(const MeshAnalysis& source, const at::Tensor& coarse);
 
   /// Outside training the detector (with its own encoder, on a tree with MirrorJoints) also

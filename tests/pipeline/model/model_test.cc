@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <random>
@@ -341,6 +342,22 @@ TEST(PoseTransferNet, KeypointRefinementStartsAsTheIdentity) {
   }
   const MeshAnalysis after = net->Analyze(points, facing);
   EXPECT_GT((after.keypoints - after.coarse_keypoints).abs().max().item<double>(), 1e-4);
+}
+
+// The refiner deforms a mesh without moving it, whatever its weights (trained models, whose
+// losses are blind to a shift of the whole result, had moved results by about their own
+// size).
+TEST(PoseTransferNet, RefinementOffsetsHaveZeroMeanPerMesh) {
+  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+  torch::NoGradGuard no_grad;
+  for (auto& p : net->named_parameters()) {
+    if (p.key().rfind("refine", 0) == 0) p.value().normal_(0.0, 0.3);
+  }
+  const at::Tensor points = at::rand({2, 200, 3}) - 0.5;
+  const at::Tensor facing = at::tensor({1.0f, 0.0f, 0.6f, 0.8f}).view({2, 2});
+  const at::Tensor offsets = net->Refine(net->Analyze(points, facing), points * 1.1);
+  EXPECT_GT(offsets.abs().max().item<double>(), 0.1);
+  EXPECT_LT(offsets.mean(1).abs().max().item<double>(), 1e-5);
 }
 
 // Per-mesh features enter the first layer once per mesh; the result is the plain MLP on the
@@ -783,6 +800,44 @@ TEST_F(PoseTransferRunnerTest, GivenKeypointsReplaceTheDetectedOnes) {
   nan(5, 1) = std::nan("");
   EXPECT_THAT(runner->Analyze(a.train.mesh, {}, AnalysisRole::kTarget, &nan),
               StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("NaN")));
+}
+
+// A shipped model's result stands where the source does: its vertices surround the skeleton
+// it was posed with (FK stands the root where the source's is), as the source's vertices
+// surround the source's keypoints.
+TEST(PoseTransferRunner, ResultStaysAroundItsSkeleton) {
+  PT_ASSERT_OK_AND_ASSIGN(const std::unique_ptr<PoseTransferRunner> runner,
+                          PoseTransferRunner::Load(POSETRANSFER_SOURCE_DIR "/models/humanoid/1",
+                                                   {.threads = 1}));
+  std::vector<Mesh> meshes;
+  for (const char* name : {"src", "tgt"}) {
+    PT_ASSERT_OK_AND_ASSIGN(
+        const AttributedMesh m,
+        ReadMeshFile(absl::StrCat(POSETRANSFER_SOURCE_DIR "/samples/humanoid_", name, ".obj")));
+    meshes.push_back(m.mesh);
+  }
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r, runner->Transfer(meshes[0], meshes[1], {}));
+  // Mean distance of the vertices V to their nearest bone of `joints`.
+  auto mean_bone_distance = [&](const Vertices& V, const Keypoints& joints) {
+    double sum = 0.0;
+    for (Eigen::Index v = 0; v < V.rows(); ++v) {
+      const Eigen::Vector3d p = V.row(v).cast<double>().transpose();
+      double nearest = std::numeric_limits<double>::infinity();
+      for (size_t j = 1; j < runner->joint_parents().size(); ++j) {
+        const Eigen::Vector3d a = joints.row(runner->joint_parents()[j]).transpose();
+        const Eigen::Vector3d b = joints.row(static_cast<Eigen::Index>(j)).transpose();
+        const double t = std::clamp((p - a).dot(b - a) / std::max((b - a).squaredNorm(), 1e-12),
+                                    0.0, 1.0);
+        nearest = std::min(nearest, (p - (a + t * (b - a))).norm());
+      }
+      sum += nearest;
+    }
+    return sum / static_cast<double>(V.rows());
+  };
+  const double source = mean_bone_distance(meshes[0].V, r.source_keypoints);
+  const double result = mean_bone_distance(r.V, r.result_keypoints);
+  EXPECT_GT(source, 0.0);
+  EXPECT_LT(result, 1.5 * source) << "source " << source;
 }
 
 // A few identities and pairs of each kind: enough to train and validate for some steps.
