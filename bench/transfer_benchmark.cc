@@ -92,16 +92,23 @@ void BM_AnalyzeAmbiguousTarget(benchmark::State& state) {
 }
 BENCHMARK(BM_AnalyzeAmbiguousTarget)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// Argument: TransferOptions::fit_steps (0: no surface fit).
 void BM_TransferCachedSource(benchmark::State& state) {
   const Fixture* f = Load();
   auto s = f->runner->Analyze(f->source, {});
   auto t = f->runner->Analyze(f->target, {}, AnalysisRole::kTarget);
+  const TransferOptions options{.fit_steps = static_cast<int>(state.range(0))};
   for (auto _ : state) {
-    auto r = f->runner->Transfer(*s->analysis, *t->analysis, {});
+    auto r = f->runner->Transfer(*s->analysis, *t->analysis, options);
     benchmark::DoNotOptimize(r);
   }
 }
-BENCHMARK(BM_TransferCachedSource)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_TransferCachedSource)
+    ->ArgName("fit_steps")
+    ->Arg(0)
+    ->Arg(30)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace posetransfer::pipeline

@@ -27,6 +27,9 @@ ABSL_FLAG(std::string, up, "+y", "up axis of the input meshes: +y, +z, -z, +x, .
 ABSL_FLAG(std::string, forward, "",
           "axis the input characters face (+z for glTF characters); empty: estimated by the model");
 ABSL_FLAG(bool, keep_orientation, false, "keep the source's global orientation");
+ABSL_FLAG(int32_t, fit_steps, 0,
+          "steps of the surface fit (0-200; 0: none): the target's keypoints are moved until the "
+          "result overlays the target; closer results, about 9 ms a step on the server (try 30)");
 ABSL_FLAG(std::string, weights, "", "also write the skinning weights: W.csv or W.npy (V x K)");
 ABSL_FLAG(std::string, preview, "", "also render source | target | result to this PNG");
 ABSL_FLAG(std::string, bvh, "", "motion: also write the transferred joint rotations as BVH");
@@ -59,13 +62,13 @@ const std::vector<Command>& Commands() {
        "Inputs and OUT: .obj .ply .drc .glb .gltf. OUT keeps SOURCE's vertex order. A glTF OUT of\n"
        "a glTF SOURCE keeps its rig, materials and UVs; of any other SOURCE it carries the\n"
        "predicted skeleton and weights as a skin.",
-       {"o", "weights", "preview", "model", "version", "up", "forward", "keep_orientation", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
+       {"o", "weights", "preview", "model", "version", "up", "forward", "keep_orientation", "fit_steps", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"motion", RunMotion, "motion SOURCE TARGET... -o OUT_DIR", "one frame per target pose (+ BVH)",
        "Writes OUT_DIR/frame_NNNN.EXT, SOURCE in the pose of each target, with a progress bar.\n"
        "A TARGET is a mesh file, a folder of mesh files (sorted by name), or a glTF file with an\n"
        "animation (sampled at --fps). The source is analysed once on the server.",
-       {"o", "format", "bvh", "fps", "batch", "model", "version", "up", "forward", "keep_orientation", "server",
-        "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
+       {"o", "format", "bvh", "fps", "batch", "model", "version", "up", "forward", "keep_orientation", "fit_steps",
+        "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"analyze", RunAnalyze, "analyze MESH -o OUT.glb", "an automatic rig (glTF skin)",
        "Writes MESH with its predicted skeleton and skinning weights as a glTF skin\n"
        "(JOINTS_0 / WEIGHTS_0): an automatic rig.",
@@ -134,6 +137,7 @@ CliOptions OptionsFromFlags(pipeline::UpAxis up, std::string token) {
   o.version = absl::GetFlag(FLAGS_version);
   o.up = up;
   o.keep_orientation = absl::GetFlag(FLAGS_keep_orientation);
+  o.fit_steps = absl::GetFlag(FLAGS_fit_steps);
   o.weights = absl::GetFlag(FLAGS_weights);
   o.preview = absl::GetFlag(FLAGS_preview);
   o.bvh = absl::GetFlag(FLAGS_bvh);

@@ -21,6 +21,7 @@ struct CliOptions {
   pipeline::UpAxis up = pipeline::UpAxis::kPlusY;  // up axis of every input mesh
   std::optional<pipeline::UpAxis> forward;  // axis the input characters face; unset: estimated
   bool keep_orientation = false;           // keep the source's global orientation
+  int fit_steps = 0;                       // surface fit steps (server-side; 0 = none)
   std::string out;                         // -o: output file (or folder for motion)
   std::string weights;                     // optional .csv / .npy of skinning weights
   std::string preview;                     // optional PNG: source | target | result

@@ -155,6 +155,17 @@ absl::StatusOr<std::shared_ptr<const AnalysisResult>> AnalyzeMesh(
   return shared;
 }
 
+// The request's transfer options, checked before any work is done.
+absl::StatusOr<pipeline::TransferOptions> ReadTransferOptions(const v1::TransferOptions& proto) {
+  pipeline::TransferOptions options;
+  options.keep_source_orientation = proto.keep_source_orientation();
+  options.fit_steps = proto.fit_steps();
+  if (absl::Status s = pipeline::ValidateTransferOptions(options); !s.ok()) {
+    return WithField(s, "options.fit_steps");
+  }
+  return options;
+}
+
 }  // namespace
 
 absl::Status RequestHandler::Transfer(const v1::TransferRequest& request,
@@ -165,6 +176,8 @@ absl::Status RequestHandler::Transfer(const v1::TransferRequest& request,
   PT_ASSIGN_OR_RETURN(const Serving serving, ResolveServing(models_, request.model(),
                                                              request.options().output(),
                                                              "options.output"));
+  PT_ASSIGN_OR_RETURN(const pipeline::TransferOptions options,
+                      ReadTransferOptions(request.options()));
   const ServableHandle& model = serving.model;
   PT_ASSIGN_OR_RETURN(const DecodedMesh source, DecodeMesh(request.source(), "source", limits_));
   PT_ASSIGN_OR_RETURN(const DecodedMesh target, DecodeMesh(request.target(), "target", limits_));
@@ -177,8 +190,6 @@ absl::Status RequestHandler::Transfer(const v1::TransferRequest& request,
                                                 metrics_, AnalysisRole::kTarget, timings));
   PT_RETURN_IF_ERROR(call.check());
   const absl::Time transfer_start = absl::Now();
-  pipeline::TransferOptions options;
-  options.keep_source_orientation = request.options().keep_source_orientation();
   PT_ASSIGN_OR_RETURN(const pipeline::RunnerResult r,
                       model.runner->Transfer(*s->analysis, *t->analysis, options));
   timings.set_transfer_ms(MillisSince(transfer_start));
@@ -204,6 +215,8 @@ absl::Status RequestHandler::TransferMotion(
   PT_ASSIGN_OR_RETURN(const Serving serving, ResolveServing(models_, request.model(),
                                                              request.options().output(),
                                                              "options.output"));
+  PT_ASSIGN_OR_RETURN(const pipeline::TransferOptions options,
+                      ReadTransferOptions(request.options()));
   const ServableHandle& model = serving.model;
   absl::Time start = absl::Now();
   PT_ASSIGN_OR_RETURN(const DecodedMesh source, DecodeMesh(request.source(), "source", limits_));
@@ -211,8 +224,6 @@ absl::Status RequestHandler::TransferMotion(
   source_timings.set_decode_ms(MillisSince(start));
   PT_ASSIGN_OR_RETURN(const auto s, AnalyzeMesh(model, request.source(), source, "source", cache_,
                                                 metrics_, AnalysisRole::kSource, source_timings));
-  pipeline::TransferOptions options;
-  options.keep_source_orientation = request.options().keep_source_orientation();
   for (int i = 0; i < request.targets_size(); ++i) {
     PT_RETURN_IF_ERROR(call.check());
     v1::TransferMotionFrame frame;

@@ -55,6 +55,9 @@ ABSL_FLAG(std::string, variant, "",
 ABSL_FLAG(bool, mirror_keypoints, false,
           "The detector also reads each mesh's mirror image and averages both answers "
           "(more accurate; a second detector pass per mesh).");
+ABSL_FLAG(int32_t, fit_steps, 0,
+          "With --method model: steps of the surface fit of each target's keypoints "
+          "(TransferOptions::fit_steps; 0: none).");
 ABSL_FLAG(std::string, forward, "",
           "With --method model: the axis every character faces (+z, ...); empty: estimated.");
 
@@ -125,7 +128,8 @@ pipeline::TransferMethod ModelMethod(const pipeline::PoseTransferRunner* runner,
         runner->Analyze(in.target.mesh, orientation, pipeline::AnalysisRole::kTarget,
                         labelled.target ? &in.target_labels.keypoints : nullptr);
     if (!t.ok()) return t.status();
-    absl::StatusOr<pipeline::RunnerResult> r = runner->Transfer(*s->analysis, *t->analysis, {});
+    absl::StatusOr<pipeline::RunnerResult> r = runner->Transfer(
+        *s->analysis, *t->analysis, {.fit_steps = absl::GetFlag(FLAGS_fit_steps)});
     if (!r.ok()) return r.status();
     return pipeline::TransferOutput{r->V, r->result_keypoints, r->weights};
   };
@@ -196,7 +200,8 @@ int ScoreTriplets(const std::string& dir, const pipeline::MeshOrientation& orien
     Vertices scored = written[i].value_or(t.source.V);
     absl::Status status;
     if (runner != nullptr) {
-      absl::StatusOr<pipeline::RunnerResult> result = runner->Transfer(t.source, t.target, {}, orientation);
+      absl::StatusOr<pipeline::RunnerResult> result = runner->Transfer(
+          t.source, t.target, {.fit_steps = absl::GetFlag(FLAGS_fit_steps)}, orientation);
       status = result.status();
       if (status.ok()) scored = result->V;
       if (status.ok() && !write_dir.empty()) {

@@ -11,7 +11,9 @@
 #include "pipeline/inference/transfer_with_network.h"
 #include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/model/model_repository.h"
+#include "pipeline/model/surface_fit.h"
 #include "pipeline/model/transfer.h"
+#include "pipeline/skeleton/standard_trees.h"
 
 namespace posetransfer::pipeline {
 
@@ -59,6 +61,12 @@ auto CatchTorch(const char* what, F&& f) -> decltype(f()) {
 }
 
 }  // namespace
+
+absl::Status ValidateTransferOptions(const TransferOptions& options) {
+  SurfaceFitOptions fit;
+  fit.steps = options.fit_steps;
+  return fit.Validate();
+}
 
 NetworkInputs CanonicalInputs(const PoseTransferNet& net, const Mesh& mesh,
                               const CanonicalFrame& frame) {
@@ -127,9 +135,23 @@ absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net,
     return absl::FailedPreconditionError(
         "the source was analysed as a target only (AnalysisRole::kTarget): analyse it as a source");
   }
+  PT_RETURN_IF_ERROR(ValidateTransferOptions(options));
+  if (options.fit_steps > 0 && net->tree().name() != Humanoid24Tree().name()) {
+    // Measured: 30 steps took the quadruped list from 14.95 to 52.61 (README).
+    return absl::FailedPreconditionError(absl::StrCat(
+        "the surface fit (fit_steps) makes ", net->tree().name(),
+        " results worse, so only humanoid models take it: ask without fit_steps"));
+  }
   return CatchTorch("transfer", [&]() -> absl::StatusOr<RunnerResult> {
     torch::NoGradGuard no_grad;
-    const TransferResult r = TransferPose(net, source.analysis, target.analysis, source.weights,
+    MeshAnalysis fitted = target.analysis;
+    if (options.fit_steps > 0) {
+      SurfaceFitOptions fit;
+      fit.steps = options.fit_steps;
+      fitted.keypoints = FitTargetKeypoints(net->tree(), source.analysis, source.weights,
+                                            target.analysis, options.keep_source_orientation, fit);
+    }
+    const TransferResult r = TransferPose(net, source.analysis, fitted, source.weights,
                                           options.keep_source_orientation);
     RunnerResult out;
     out.V = FromCanonical(ToVertices(r.refined), source.frame);
@@ -138,7 +160,7 @@ absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net,
     out.source_keypoints =
         FromCanonical(ToVertices(source.analysis.keypoints), source.frame).cast<double>();
     out.target_keypoints =
-        FromCanonical(ToVertices(target.analysis.keypoints), target.frame).cast<double>();
+        FromCanonical(ToVertices(fitted.keypoints), target.frame).cast<double>();
     out.result_keypoints = FromCanonical(ToVertices(r.joints), source.frame).cast<double>();
     out.local_rotations = ToRotations(r.local_rotations);
     out.global_rotations = ToRotations(r.global_rotations);

@@ -35,7 +35,15 @@ struct RunnerOptions {
 struct TransferOptions {
   /// Keep the source's global orientation instead of taking the target's.
   bool keep_source_orientation = false;
+  /// Steps of the surface fit (0 = none, up to kMaxSurfaceFitSteps = 200; see
+  /// pipeline/model/surface_fit.h): the target's keypoints are moved so that the result
+  /// overlays the target's surface. About 9 ms a step here; the README has what it gains.
+  /// Humanoid models only (see Transfer).
+  int fit_steps = 0;
 };
+
+/// InvalidArgument for options no transfer takes (fit_steps out of range).
+absl::Status ValidateTransferOptions(const TransferOptions& options);
 
 /// What an analysis is for. A source needs the per-point encoding and skinning weights;
 /// a target only its keypoints and twists (about half the cost of a source's analysis).
@@ -59,7 +67,9 @@ struct AnalysisResult {
 struct RunnerResult {
   Vertices V;                // #V_source by 3, the source's frame, units and vertex order
   AttributeValues weights;   // #V_source by K, rows sum to 1
-  Keypoints source_keypoints, target_keypoints, result_keypoints;  // K by 3, each mesh's frame
+  /// K by 3, each mesh's frame. The target's are those the transfer used: after the
+  /// surface fit where TransferOptions::fit_steps asks for one.
+  Keypoints source_keypoints, target_keypoints, result_keypoints;
   /// Per-joint rotations L_j (local) and G_j (global), in the canonical +Y-up frame.
   std::vector<Eigen::Matrix3d> local_rotations, global_rotations;
 };
@@ -87,7 +97,9 @@ class PoseTransferRunner {
                                          const Keypoints* keypoints = nullptr) const;
 
   /// The analysed source in the analysed target's pose (both from this runner).
-  /// FailedPrecondition if `source` was analysed as AnalysisRole::kTarget.
+  /// FailedPrecondition if `source` was analysed as AnalysisRole::kTarget, or for
+  /// TransferOptions::fit_steps with a model of a tree other than humanoid-24 (the fit
+  /// makes quadruped results worse); InvalidArgument as ValidateTransferOptions.
   absl::StatusOr<RunnerResult> Transfer(const MeshAnalysisHandle& source,
                                         const MeshAnalysisHandle& target,
                                         const TransferOptions& options) const;

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -173,6 +174,24 @@ TEST_F(ServerTest, TransferKeepsSourceVertexOrderAndFaces) {
 
 // What a BVH exporter relies on: G_p turns each source bone p -> j into the result's bone,
 // and L_j = G_parent^T G_j.
+// options.fit_steps reaches the runner: the fitted target keypoints differ from the
+// detected ones of the same request without it.
+TEST_F(ServerTest, FitStepsMoveTheTargetKeypoints) {
+  Start();
+  v1::TransferRequest request = Request(Body(2), Body(3));
+  v1::TransferResponse plain, fitted;
+  ASSERT_TRUE(Call(request, &plain).ok());
+  request.mutable_options()->set_fit_steps(5);
+  ASSERT_TRUE(Call(request, &fitted).ok());
+  ASSERT_EQ(fitted.target_keypoints().positions_size(), 24 * 3);
+  float moved = 0;
+  for (int i = 0; i < 24 * 3; ++i) {
+    moved = std::max(moved, std::abs(fitted.target_keypoints().positions(i) -
+                                     plain.target_keypoints().positions(i)));
+  }
+  EXPECT_GT(moved, 1e-5f);
+}
+
 TEST_F(ServerTest, RotationsPoseTheSourceSkeletonIntoTheResult) {
   Start();
   v1::TransferResponse response;
@@ -337,6 +356,12 @@ TEST_F(ServerTest, BadInputGetsTheRightCodeAndNamesTheField) {
   request = Request(Body(2), Body(2));
   request.mutable_options()->mutable_output()->set_position_bits(3);
   EXPECT_EQ(BadField(Call(request, &response)), "options.output.position_bits");
+  request = Request(Body(2), Body(2));
+  request.mutable_options()->set_fit_steps(100000);
+  s = Call(request, &response);
+  EXPECT_EQ(s.error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(BadField(s), "options.fit_steps");
+  EXPECT_THAT(s.error_message(), HasSubstr("0 (no fit) to 200"));
 
   request = Request(Body(2), Body(2));
   request.mutable_model()->set_name("dragon");

@@ -19,6 +19,9 @@
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/eval/evaluate.h"
 #include "pipeline/eval/oracle_transfer.h"
+#include "pipeline/kinematics/forward_kinematics.h"
+#include "pipeline/kinematics/inverse_kinematics.h"
+#include "pipeline/kinematics/linear_blend_skinning.h"
 #include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/geometry/pose_metrics.h"
@@ -26,6 +29,7 @@
 #include "pipeline/inference/pose_transfer_runner.h"
 #include "pipeline/model/model_repository.h"
 #include "pipeline/model/pose_transfer_net.h"
+#include "pipeline/model/surface_fit.h"
 #include "pipeline/skeleton/standard_trees.h"
 #include "pipeline/synth/character.h"
 #include "pipeline/synth/pose_mesh.h"
@@ -774,6 +778,39 @@ TEST_F(PoseTransferRunnerTest, TargetAnalysisSkipsTheWeightsButNotTheResult) {
               StatusIs(absl::StatusCode::kFailedPrecondition));
 }
 
+// A transfer may ask for the surface fit: the target keypoints it reports are the fitted
+// ones, the result changes, and steps out of range are refused before any work.
+TEST_F(PoseTransferRunnerTest, SurfaceFitMovesTheTargetKeypoints) {
+  PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult s, runner->Analyze(a.train.mesh, {}));
+  PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult t,
+                          runner->Analyze(b.test.mesh, {}, AnalysisRole::kTarget));
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult plain, runner->Transfer(*s.analysis, *t.analysis, {}));
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult fitted,
+                          runner->Transfer(*s.analysis, *t.analysis, {.fit_steps = 5}));
+  EXPECT_TRUE(plain.target_keypoints.isApprox(t.keypoints));
+  EXPECT_GT((fitted.target_keypoints - t.keypoints).cwiseAbs().maxCoeff(), 1e-4);
+  EXPECT_GT((fitted.V - plain.V).cwiseAbs().maxCoeff(), 1e-5f);
+  EXPECT_TRUE(fitted.V.allFinite());
+  for (int steps : {-1, kMaxSurfaceFitSteps + 1}) {
+    EXPECT_THAT(runner->Transfer(*s.analysis, *t.analysis, {.fit_steps = steps}),
+                StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("steps")));
+  }
+}
+
+// The surface fit makes quadruped results worse, so a quadruped model refuses it.
+TEST(PoseTransferRunner, QuadrupedModelRefusesTheSurfaceFit) {
+  const std::string root = TempDir("quadruped_runner");
+  PoseTransferNet net(Quadruped26Tree(), PoseTransferNetOptions{16, 32, 32});
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v, PublishModelVersion(root, "q", net, "{}", "{}"));
+  PT_ASSERT_OK_AND_ASSIGN(const std::unique_ptr<PoseTransferRunner> runner,
+                          PoseTransferRunner::Load(v.directory, {.threads = 1}));
+  const synth::Character q = synth::BuildCharacter(Quadruped26Tree(), "q", 3);
+  EXPECT_TRUE(runner->Transfer(q.train.mesh, q.train.mesh, {}).ok());
+  EXPECT_THAT(runner->Transfer(q.train.mesh, q.train.mesh, {.fit_steps = 5}),
+              StatusIs(absl::StatusCode::kFailedPrecondition, ::testing::HasSubstr("humanoid")));
+  std::filesystem::remove_all(root);
+}
+
 // Joints a client knows (its rig's) replace the detected ones: the analysis returns them,
 // and a mesh transferred onto itself, both given the same joints, keeps them (identity
 // rotations). Anything but K finite rows is refused.
@@ -800,6 +837,58 @@ TEST_F(PoseTransferRunnerTest, GivenKeypointsReplaceTheDetectedOnes) {
   nan(5, 1) = std::nan("");
   EXPECT_THAT(runner->Analyze(a.train.mesh, {}, AnalysisRole::kTarget, &nan),
               StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("NaN")));
+}
+
+// The surface fit moves noisy target keypoints so that the posed source overlays the
+// target: for a target that is the source itself in another pose, the result then comes
+// closer to the truth. Without steps it leaves the keypoints as they are.
+TEST(SurfaceFit, BringsTheResultCloserToTheTargetsSurface) {
+  const KinematicTree& tree = Humanoid24Tree();
+  const synth::Character c = synth::BuildCharacter(tree, "fit", 31);
+  const synth::Pose pose = synth::ClipPose(tree, "walk", 7, 30, 0.5, 1.0, 60.0);
+  const synth::PosedMesh truth =
+      synth::PoseRestMesh(tree, c.rest_joints, c.train.mesh.V, c.train.weights, pose);
+  MeshAnalysis source, target;
+  source.points = JointsToTensor(c.train.mesh.V).to(at::kFloat);
+  source.keypoints = JointsToTensor(c.rest_joints).to(at::kFloat);
+  target.points = JointsToTensor(truth.V).to(at::kFloat);
+  const at::Tensor exact = JointsToTensor(truth.joints).to(at::kFloat);
+  at::manual_seed(32);
+  target.keypoints = exact + 0.04 * at::randn_like(exact);
+  const at::Tensor weights = JointsToTensor(c.train.weights).to(at::kFloat);
+  // The source posed by target keypoints k (no twists), against the truth.
+  auto error = [&](const at::Tensor& k) {
+    const JointRotations ik = InverseKinematics(tree, source.keypoints, k, at::Tensor());
+    const at::Tensor joints = ForwardKinematics(tree, source.keypoints, ik.global);
+    const at::Tensor posed = LinearBlendSkinning(
+        source.points, weights, BoneTransforms(source.keypoints, ik.global, joints));
+    return PointwiseMeshDistance(TensorToMatrix(posed).cast<float>(), truth.V).value();
+  };
+  SurfaceFitOptions options;
+  EXPECT_TRUE(FitTargetKeypoints(tree, source, weights, target, false, options)
+                  .equal(target.keypoints));
+  options.steps = 60;
+  const at::Tensor fitted = FitTargetKeypoints(tree, source, weights, target, false, options);
+  ASSERT_EQ(fitted.sizes(), target.keypoints.sizes());
+  EXPECT_FALSE(fitted.requires_grad());
+  const double before = error(target.keypoints), after = error(fitted), floor = error(exact);
+  std::printf("PMD x1e4: noisy %.2f, fitted %.2f, exact keypoints %.2f\n", before * 1e4,
+              after * 1e4, floor * 1e4);
+  EXPECT_LT(after, 0.7 * before);
+}
+
+TEST(SurfaceFit, OptionsRefuseStepsOutOfRange) {
+  SurfaceFitOptions options;
+  EXPECT_TRUE(options.Validate().ok());
+  options.steps = kMaxSurfaceFitSteps;
+  EXPECT_TRUE(options.Validate().ok());
+  options.steps = kMaxSurfaceFitSteps + 1;
+  EXPECT_THAT(options.Validate(), StatusIs(absl::StatusCode::kInvalidArgument));
+  options.steps = -1;
+  EXPECT_THAT(options.Validate(), StatusIs(absl::StatusCode::kInvalidArgument));
+  options.steps = 10;
+  options.keypoint_weight = std::nan("");
+  EXPECT_THAT(options.Validate(), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 // A shipped model's result stands where the source does: its vertices surround the skeleton
