@@ -221,7 +221,7 @@ at::Tensor YawRotation(const at::Tensor& cos_sin);
 /// gradient flows through indices). Requires k < N.
 at::Tensor NearestNeighbours(const at::Tensor& points, int64_t k);
 
-/// Up to `count` of points (B, N, 3), evenly spaced in input order: (B, min(N, count), 3).
+/// Up to `count` of points (B, N, D), evenly spaced in input order: (B, min(N, count), D).
 at::Tensor EvenlySpaced(const at::Tensor& points, int64_t count);
 
 /// Edge inputs (B, N, k, 6) of points (B, N, 3): each point with 10 x the offset to each of

@@ -15,17 +15,6 @@
 namespace posetransfer::pipeline {
 namespace {
 
-// Up to `count` rows (dimension 1) of points (1, N, D), evenly spaced in input order.
-at::Tensor EvenlySpacedRows(const at::Tensor& points, int64_t count) {
-  const int64_t n = points.size(1);
-  if (n <= count) return points;
-  const at::Tensor index =
-      at::linspace(0, static_cast<double>(n - 1), count, at::TensorOptions().dtype(at::kDouble))
-          .round()
-          .to(at::kLong);
-  return points.index_select(1, index);
-}
-
 // Summed bone lengths (B,) of joints (B, K, 3).
 at::Tensor SummedBoneLength(const KinematicTree& tree, const at::Tensor& joints) {
   std::vector<int64_t> child, parent;
@@ -65,7 +54,7 @@ at::Tensor FitTargetKeypoints(const KinematicTree& tree, const MeshAnalysis& sou
   at::AutoGradMode grad(true);
   const int64_t count = options.points;
   // The source's points and weights thinned alike.
-  const at::Tensor points_and_weights = EvenlySpacedRows(
+  const at::Tensor points_and_weights = EvenlySpaced(
       at::cat({source.points.detach(), source_weights.detach().to(source.points.dtype())}, -1),
       count);
   const at::Tensor V = points_and_weights.narrow(-1, 0, 3);
@@ -78,7 +67,7 @@ at::Tensor FitTargetKeypoints(const KinematicTree& tree, const MeshAnalysis& sou
       (SummedBoneLength(tree, detected) / SummedBoneLength(tree, ks).clamp_min(1e-12))
           .view({-1, 1, 1});
   const at::Tensor surface =
-      EvenlySpacedRows(target.points.detach(), count) - detected.narrow(1, 0, 1);
+      EvenlySpaced(target.points.detach(), count) - detected.narrow(1, 0, 1);
   at::Tensor keypoints = detected.clone().requires_grad_(true);
   at::Tensor shift = at::zeros({1, 1, 3}, detected.options()).requires_grad_(true);
   torch::optim::Adam adam(std::vector<at::Tensor>{keypoints, shift},
