@@ -155,12 +155,14 @@ absl::StatusOr<std::shared_ptr<const AnalysisResult>> AnalyzeMesh(
   return shared;
 }
 
-// The request's transfer options, checked before any work is done.
-absl::StatusOr<pipeline::TransferOptions> ReadTransferOptions(const v1::TransferOptions& proto) {
+// The request's transfer options, checked against the model before any work is done.
+absl::StatusOr<pipeline::TransferOptions> ReadTransferOptions(const v1::TransferOptions& proto,
+                                                              const ServableHandle& model) {
   pipeline::TransferOptions options;
   options.keep_source_orientation = proto.keep_source_orientation();
   options.fit_steps = proto.fit_steps();
-  if (absl::Status s = pipeline::ValidateTransferOptions(options); !s.ok()) {
+  if (absl::Status s = pipeline::ValidateTransferOptions(options, model.runner->tree());
+      !s.ok()) {
     return WithField(s, "options.fit_steps");
   }
   return options;
@@ -176,9 +178,9 @@ absl::Status RequestHandler::Transfer(const v1::TransferRequest& request,
   PT_ASSIGN_OR_RETURN(const Serving serving, ResolveServing(models_, request.model(),
                                                              request.options().output(),
                                                              "options.output"));
-  PT_ASSIGN_OR_RETURN(const pipeline::TransferOptions options,
-                      ReadTransferOptions(request.options()));
   const ServableHandle& model = serving.model;
+  PT_ASSIGN_OR_RETURN(const pipeline::TransferOptions options,
+                      ReadTransferOptions(request.options(), model));
   PT_ASSIGN_OR_RETURN(const DecodedMesh source, DecodeMesh(request.source(), "source", limits_));
   PT_ASSIGN_OR_RETURN(const DecodedMesh target, DecodeMesh(request.target(), "target", limits_));
   timings.set_decode_ms(MillisSince(start));
@@ -215,9 +217,9 @@ absl::Status RequestHandler::TransferMotion(
   PT_ASSIGN_OR_RETURN(const Serving serving, ResolveServing(models_, request.model(),
                                                              request.options().output(),
                                                              "options.output"));
-  PT_ASSIGN_OR_RETURN(const pipeline::TransferOptions options,
-                      ReadTransferOptions(request.options()));
   const ServableHandle& model = serving.model;
+  PT_ASSIGN_OR_RETURN(const pipeline::TransferOptions options,
+                      ReadTransferOptions(request.options(), model));
   absl::Time start = absl::Now();
   PT_ASSIGN_OR_RETURN(const DecodedMesh source, DecodeMesh(request.source(), "source", limits_));
   v1::Timings source_timings;

@@ -62,10 +62,25 @@ auto CatchTorch(const char* what, F&& f) -> decltype(f()) {
 
 }  // namespace
 
-absl::Status ValidateTransferOptions(const TransferOptions& options) {
+namespace {
+
+SurfaceFitOptions FitOptions(const TransferOptions& options) {
   SurfaceFitOptions fit;
   fit.steps = options.fit_steps;
-  return fit.Validate();
+  return fit;
+}
+
+}  // namespace
+
+absl::Status ValidateTransferOptions(const TransferOptions& options, const std::string& tree) {
+  PT_RETURN_IF_ERROR(FitOptions(options).Validate());
+  if (options.fit_steps > 0 && tree != Humanoid24Tree().name()) {
+    // Measured: 30 steps took the quadruped list from 14.95 to 52.61 (README).
+    return absl::FailedPreconditionError(absl::StrCat(
+        "the surface fit (fit_steps) makes ", tree,
+        " results worse, so only humanoid models take it: ask without fit_steps"));
+  }
+  return absl::OkStatus();
 }
 
 NetworkInputs CanonicalInputs(const PoseTransferNet& net, const Mesh& mesh,
@@ -135,21 +150,14 @@ absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net,
     return absl::FailedPreconditionError(
         "the source was analysed as a target only (AnalysisRole::kTarget): analyse it as a source");
   }
-  PT_RETURN_IF_ERROR(ValidateTransferOptions(options));
-  if (options.fit_steps > 0 && net->tree().name() != Humanoid24Tree().name()) {
-    // Measured: 30 steps took the quadruped list from 14.95 to 52.61 (README).
-    return absl::FailedPreconditionError(absl::StrCat(
-        "the surface fit (fit_steps) makes ", net->tree().name(),
-        " results worse, so only humanoid models take it: ask without fit_steps"));
-  }
+  PT_RETURN_IF_ERROR(ValidateTransferOptions(options, net->tree().name()));
   return CatchTorch("transfer", [&]() -> absl::StatusOr<RunnerResult> {
     torch::NoGradGuard no_grad;
     MeshAnalysis fitted = target.analysis;
     if (options.fit_steps > 0) {
-      SurfaceFitOptions fit;
-      fit.steps = options.fit_steps;
-      fitted.keypoints = FitTargetKeypoints(net->tree(), source.analysis, source.weights,
-                                            target.analysis, options.keep_source_orientation, fit);
+      fitted.keypoints =
+          FitTargetKeypoints(net->tree(), source.analysis, source.weights, target.analysis,
+                             options.keep_source_orientation, FitOptions(options));
     }
     const TransferResult r = TransferPose(net, source.analysis, fitted, source.weights,
                                           options.keep_source_orientation);

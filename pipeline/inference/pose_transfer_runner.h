@@ -42,8 +42,10 @@ struct TransferOptions {
   int fit_steps = 0;
 };
 
-/// InvalidArgument for options no transfer takes (fit_steps out of range).
-absl::Status ValidateTransferOptions(const TransferOptions& options);
+/// Whether a model of skeleton `tree` (e.g. "humanoid-24") takes `options`:
+/// InvalidArgument for fit_steps out of range, FailedPrecondition for fit_steps with a
+/// tree other than humanoid-24 (the fit makes quadruped results worse).
+absl::Status ValidateTransferOptions(const TransferOptions& options, const std::string& tree);
 
 /// What an analysis is for. A source needs the per-point encoding and skinning weights;
 /// a target only its keypoints and twists (about half the cost of a source's analysis).
@@ -97,9 +99,8 @@ class PoseTransferRunner {
                                          const Keypoints* keypoints = nullptr) const;
 
   /// The analysed source in the analysed target's pose (both from this runner).
-  /// FailedPrecondition if `source` was analysed as AnalysisRole::kTarget, or for
-  /// TransferOptions::fit_steps with a model of a tree other than humanoid-24 (the fit
-  /// makes quadruped results worse); InvalidArgument as ValidateTransferOptions.
+  /// FailedPrecondition if `source` was analysed as AnalysisRole::kTarget; the errors of
+  /// ValidateTransferOptions for this runner's tree().
   absl::StatusOr<RunnerResult> Transfer(const MeshAnalysisHandle& source,
                                         const MeshAnalysisHandle& target,
                                         const TransferOptions& options) const;
