@@ -36,10 +36,15 @@ const Fixture* Load() {
     } else {
       model = absl::StrCat(root, "/models/humanoid/", HighestModelVersion(root + "/models", "humanoid"));
     }
-    // POSETRANSFER_MIRROR_KEYPOINTS=1: RunnerOptions::mirror_keypoints.
+    // POSETRANSFER_MIRROR_KEYPOINTS=1: RunnerOptions::mirror_keypoints;
+    // POSETRANSFER_JOINT_PLACEMENT_ROUNDS=N: RunnerOptions::joint_placement_rounds.
     const bool mirror = std::getenv("POSETRANSFER_MIRROR_KEYPOINTS") != nullptr;
-    std::fprintf(stderr, "transfer_benchmark: %s%s\n", model.c_str(), mirror ? ", mirror_keypoints" : "");
-    auto runner = PoseTransferRunner::Load(model, {.threads = 2, .mirror_keypoints = mirror});
+    const char* rounds_text = std::getenv("POSETRANSFER_JOINT_PLACEMENT_ROUNDS");
+    const int rounds = rounds_text != nullptr ? std::atoi(rounds_text) : -1;
+    std::fprintf(stderr, "transfer_benchmark: %s%s, joint placement rounds %d (-1: default)\n",
+                 model.c_str(), mirror ? ", mirror_keypoints" : "", rounds);
+    auto runner = PoseTransferRunner::Load(
+        model, {.threads = 2, .mirror_keypoints = mirror, .joint_placement_rounds = rounds});
     // The 6,710-vertex sample as both source and target.
     auto s = ReadMeshFile(root + "/samples/humanoid_tgt.obj");
     auto t = ReadMeshFile(root + "/samples/humanoid_tgt.obj");

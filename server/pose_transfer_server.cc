@@ -26,7 +26,7 @@ absl::Status ServerOptions::Validate() const {
   if (worker_threads < 1) return absl::InvalidArgumentError("worker_threads < 1");
   if (queue_depth < 0) return absl::InvalidArgumentError("queue_depth < 0");
   if (poll_interval <= absl::ZeroDuration()) return absl::InvalidArgumentError("poll_interval <= 0");
-  return absl::OkStatus();
+  return pipeline::ValidateRunnerOptions({.joint_placement_rounds = joint_placement_rounds});
 }
 
 struct PoseTransferServer::Parts {
@@ -79,6 +79,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferServer>> PoseTransferServer::Start(
                        : std::max(1, pipeline::UsableCpuCount() / options.worker_threads);
   runner.limits.max_vertices = options.limits.max_vertices;
   runner.mirror_keypoints = options.mirror_keypoints;
+  runner.joint_placement_rounds = options.joint_placement_rounds;
   ModelManagerOptions m;
   m.root = options.model_root;
   m.policy = options.policy;

@@ -34,6 +34,8 @@ struct ServerOptions {
   int torch_threads = 0;
   /// pipeline::RunnerOptions::mirror_keypoints for every model.
   bool mirror_keypoints = false;
+  /// pipeline::RunnerOptions::joint_placement_rounds for every model (-1: the default).
+  int joint_placement_rounds = -1;
   /// Source analyses kept (0 disables the cache).
   size_t analysis_cache_entries = 64;
   /// "host:port" of /metrics, or "" for none.

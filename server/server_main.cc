@@ -23,6 +23,9 @@ ABSL_FLAG(int, torch_threads, 0,
 ABSL_FLAG(bool, mirror_keypoints, false,
           "the keypoint detector also reads each mesh's mirror image and averages both answers "
           "(more accurate keypoints, about 15 ms more per 7k-vertex mesh)");
+ABSL_FLAG(int, joint_placement_rounds, -1,
+          "rounds of joint placement from skinning weights after detection (0 = none, up to 8, "
+          "-1 = the default, 2; each round runs the skinning network once more per mesh)");
 ABSL_FLAG(int, cache_entries, 64, "source analyses kept for repeated sources (0 = off)");
 ABSL_FLAG(std::string, metrics_address, "", "host:port for Prometheus /metrics ('' = off)");
 ABSL_FLAG(double, drain_seconds, 10.0, "on SIGTERM, how long in-flight calls may finish");
@@ -60,6 +63,7 @@ int Run() {
   o.queue_depth = absl::GetFlag(FLAGS_queue_depth);
   o.torch_threads = absl::GetFlag(FLAGS_torch_threads);
   o.mirror_keypoints = absl::GetFlag(FLAGS_mirror_keypoints);
+  o.joint_placement_rounds = absl::GetFlag(FLAGS_joint_placement_rounds);
   o.analysis_cache_entries = static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_cache_entries)));
   o.metrics_address = absl::GetFlag(FLAGS_metrics_address);
   o.log_requests = absl::GetFlag(FLAGS_log_requests);

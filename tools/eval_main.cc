@@ -55,6 +55,9 @@ ABSL_FLAG(std::string, variant, "",
 ABSL_FLAG(bool, mirror_keypoints, false,
           "The detector also reads each mesh's mirror image and averages both answers "
           "(more accurate; a second detector pass per mesh).");
+ABSL_FLAG(int32_t, joint_placement_rounds, -1,
+          "With --model: rounds of joint placement from skinning weights "
+          "(RunnerOptions::joint_placement_rounds; 0: none, -1: the default).");
 ABSL_FLAG(int32_t, fit_steps, 0,
           "With --method model: steps of the surface fit of each target's keypoints "
           "(TransferOptions::fit_steps; 0: none).");
@@ -93,7 +96,9 @@ absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
     return absl::InvalidArgumentError("--model DIR (a model version directory) is needed");
   }
   return pipeline::PoseTransferRunner::Load(
-      absl::GetFlag(FLAGS_model), {.mirror_keypoints = absl::GetFlag(FLAGS_mirror_keypoints)});
+      absl::GetFlag(FLAGS_model),
+      {.mirror_keypoints = absl::GetFlag(FLAGS_mirror_keypoints),
+       .joint_placement_rounds = absl::GetFlag(FLAGS_joint_placement_rounds)});
 }
 
 // Which meshes' labelled keypoints the model is given (--labelled_keypoints).

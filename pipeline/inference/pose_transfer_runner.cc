@@ -10,6 +10,7 @@
 #include "pipeline/geometry/surface_samples.h"
 #include "pipeline/inference/transfer_with_network.h"
 #include "pipeline/kinematics/tensor_convert.h"
+#include "pipeline/model/joint_placement.h"
 #include "pipeline/model/model_repository.h"
 #include "pipeline/model/surface_fit.h"
 #include "pipeline/model/transfer.h"
@@ -125,14 +126,20 @@ absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Me
     if (keypoints != nullptr) {
       given = PointsTensor(ToCanonical(keypoints->cast<float>(), frame));
     }
-    MeshAnalysis m = net->Analyze(in.points, facing, source, in.samples, given);
+    // Joint placement skins targets too, so they need the per-point encoding as well.
+    const bool place = !given.defined() && net->joint_placement_rounds() > 0 &&
+                       !WeightPlacedJoints(net->tree()).empty();
+    MeshAnalysis m = net->Analyze(in.points, facing, source || place, in.samples, given);
     at::Tensor weights;
+    if (place) {
+      weights = PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
+    } else if (source) {
+      weights = net->Skin(m);
+    }
+    if (!source) weights = at::Tensor();
     AnalysisResult out;
     out.keypoints = FromCanonical(ToVertices(m.keypoints), frame).cast<double>();
-    if (source) {
-      weights = net->Skin(m);
-      out.weights = ToWeights(weights);
-    }
+    if (source) out.weights = ToWeights(weights);
     if (!out.keypoints.allFinite() || !out.weights.allFinite()) {
       return absl::InternalError("the model produced non-finite keypoints or weights");
     }
@@ -209,12 +216,27 @@ const std::string& PoseTransferRunner::manifest_json() const {
   return state_->model.manifest_json;
 }
 
+absl::Status ValidateRunnerOptions(const RunnerOptions& options) {
+  if (options.joint_placement_rounds < -1 ||
+      options.joint_placement_rounds > kMaxJointPlacementRounds) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("joint_placement_rounds ", options.joint_placement_rounds,
+                     ": give 0 (none) to ", kMaxJointPlacementRounds, ", or -1 for the default (",
+                     kDefaultJointPlacementRounds, ")"));
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
     const std::string& directory, const RunnerOptions& options) {
+  PT_RETURN_IF_ERROR(ValidateRunnerOptions(options));
   auto state = std::make_unique<State>();
   state->options = options;
   PT_ASSIGN_OR_RETURN(state->model, LoadModelVersion(directory));
   state->model.net->set_mirror_keypoints(options.mirror_keypoints);
+  if (options.joint_placement_rounds >= 0) {
+    state->model.net->set_joint_placement_rounds(options.joint_placement_rounds);
+  }
   state->joint_names = state->model.net->tree().joint_names();
   state->joint_parents = state->model.net->tree().parents();
   at::set_num_threads(options.threads > 0 ? options.threads : UsableCpuCount());

@@ -30,7 +30,17 @@ struct RunnerOptions {
   /// (PoseTransferNetImpl::set_mirror_keypoints): more accurate, and a second detector
   /// pass per mesh (see the README for both).
   bool mirror_keypoints = false;
+  /// Rounds of joint placement from skinning weights after detection (0 = none, at most
+  /// 8; see pipeline/model/joint_placement.h): the limbs' far joints (knees, ankles, feet,
+  /// elbows, wrists, hands and a quadruped's legs) move to where the weights pass from
+  /// bone to bone. Each round runs the skinning network once, on targets too. -1: the
+  /// default (2); the README has what it gains and costs.
+  int joint_placement_rounds = -1;
 };
+
+/// InvalidArgument for options a runner cannot take (joint_placement_rounds out of range),
+/// naming the option.
+absl::Status ValidateRunnerOptions(const RunnerOptions& options);
 
 struct TransferOptions {
   /// Keep the source's global orientation instead of taking the target's.
@@ -79,7 +89,7 @@ struct RunnerResult {
 class PoseTransferRunner {
  public:
   /// Loads a model version directory (see model_repository.h). NotFound / DataLoss /
-  /// FailedPrecondition as LoadModelVersion.
+  /// FailedPrecondition as LoadModelVersion; InvalidArgument as ValidateRunnerOptions.
   static absl::StatusOr<std::unique_ptr<PoseTransferRunner>> Load(const std::string& directory,
                                                                   const RunnerOptions& options);
   ~PoseTransferRunner();

@@ -1,5 +1,5 @@
-add_library(posetransfer_model model_repository.cc pose_transfer_net.cc surface_fit.cc
-  transfer.cc)
+add_library(posetransfer_model joint_placement.cc model_repository.cc pose_transfer_net.cc
+  surface_fit.cc transfer.cc)
 target_include_directories(posetransfer_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posetransfer_model
   PUBLIC posetransfer_kinematics posetransfer_skeleton torch absl::status absl::statusor

@@ -86,6 +86,9 @@ inline constexpr int64_t kFacingSubsets = 4;
 /// under kFacingMinConfidence.
 inline constexpr double kFacingOppositeRatio = 0.05;
 inline constexpr double kFacingMinConfidence = 0.5;
+/// Rounds of joint placement from skinning weights an analysis makes unless told otherwise
+/// (PoseTransferNetImpl::set_joint_placement_rounds).
+inline constexpr int kDefaultJointPlacementRounds = 2;
 /// The front/back check turns an estimated facing round when its logit is below this.
 inline constexpr double kFacingCheckThreshold = 0.0;
 /// Points the keypoint detector's edge encoder sees (evenly spaced in input order).
@@ -165,6 +168,12 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// pass. Off by default; not part of the checkpoint. Set before sharing the module.
   void set_mirror_keypoints(bool on) { mirror_keypoints_ = on; }
 
+  /// Rounds of joint placement from skinning weights (pipeline/model/joint_placement.h)
+  /// that an analysis outside training makes after detection (AnalyzeWithNetwork): 0 =
+  /// none. Not part of the checkpoint. Set before sharing the module.
+  void set_joint_placement_rounds(int rounds) { joint_placement_rounds_ = rounds; }
+  int joint_placement_rounds() const { return joint_placement_rounds_; }
+
   const KinematicTree& tree() const { return tree_; }
   const PoseTransferNetOptions& options() const { return options_; }
 
@@ -188,6 +197,7 @@ class PoseTransferNetImpl : public torch::nn::Module {
   std::pair<at::Tensor, at::Tensor> DetectAlignedKeypoints(const KeypointInputs& in);
   const std::vector<int64_t> mirror_;  // MirrorJoints(tree_)
   bool mirror_keypoints_ = false;
+  int joint_placement_rounds_ = kDefaultJointPlacementRounds;
 
   torch::nn::Sequential facing_edges_{nullptr}, facing_encoder_{nullptr}, facing_head_{nullptr};
   torch::nn::Sequential keypoint_edges_{nullptr}, keypoint_encoder_{nullptr},

@@ -438,6 +438,12 @@ TEST_F(ServerTest, StartFailsCleanlyWhenThePortIsTaken) {
   ServerOptions bad;
   bad.worker_threads = 0;
   EXPECT_EQ(PoseTransferServer::Start(bad).status().code(), absl::StatusCode::kInvalidArgument);
+  ServerOptions rounds = options;
+  rounds.address = "127.0.0.1:0";
+  rounds.joint_placement_rounds = 9;
+  const auto refused = PoseTransferServer::Start(rounds);
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(refused.status().message()), HasSubstr("joint_placement_rounds"));
 }
 
 TEST_F(ServerTest, ListsModelsAndReportsHealth) {

@@ -1,0 +1,47 @@
+// Joint placement from skinning weights: where two limb bones meet, a mesh passes from the
+// parent bone's weights to the child's, and the middle of that band is the joint between
+// them. The keypoint detector reads the far joints of the limbs worst (knees, ankles,
+// feet, elbows, wrists, hands); the skinning network's weights say where they bend.
+#ifndef POSETRANSFER_PIPELINE_MODEL_JOINT_PLACEMENT_H_
+#define POSETRANSFER_PIPELINE_MODEL_JOINT_PLACEMENT_H_
+
+#include <cstdint>
+#include <vector>
+
+#include <ATen/core/Tensor.h>
+
+#include "pipeline/model/pose_transfer_net.h"
+#include "pipeline/skeleton/kinematic_tree.h"
+
+namespace posetransfer::pipeline {
+
+/// The most rounds a runner may be set to (each one runs the skinning network once more).
+inline constexpr int kMaxJointPlacementRounds = 8;
+/// Share of the band's centroid in a placed joint each round; the rest is where the joint
+/// was.
+inline constexpr double kJointPlacementBlend = 0.5;
+
+/// The joints of `tree` placed from weights: each limb's joints below its first one
+/// (humanoid-24: knees, ankles, feet, elbows, wrists, hands; quadruped-26: elbows,
+/// wrists, front paws, knees, ankles, back paws). Empty for any other tree.
+std::vector<int64_t> WeightPlacedJoints(const KinematicTree& tree);
+
+/// Row j (j > 0) of the result (B, K, 3) is the mean of points (B, N, 3) weighted by
+/// w_j * w_parent(j) of weights (B, N, K) (rows summing to 1): the middle of the band
+/// where the mesh passes from the parent's bone to j's. Row 0 (the root) is the points'
+/// mean weighted by w_0. A row whose band is empty (all products under 1e-12) is the
+/// points' mean. Same frame and units as `points`.
+at::Tensor WeightBoundaryCentroids(const KinematicTree& tree, const at::Tensor& points,
+                                   const at::Tensor& weights);
+
+/// `rounds` rounds of: skin `analysis` (net.Skin), then move its keypoints'
+/// WeightPlacedJoints kJointPlacementBlend of the way to those weights'
+/// WeightBoundaryCentroids. Returns the last round's weights (B, N, K), those of the
+/// keypoints before the last move; with rounds = 0 (or a tree without such joints) the
+/// keypoints stay and the weights are those of net.Skin. `analysis` needs the per-point
+/// encoding (Analyze with encode_points). The canonical frame throughout.
+at::Tensor PlaceJointsFromWeights(PoseTransferNetImpl& net, MeshAnalysis& analysis, int rounds);
+
+}  // namespace posetransfer::pipeline
+
+#endif  // POSETRANSFER_PIPELINE_MODEL_JOINT_PLACEMENT_H_
