@@ -126,20 +126,15 @@ absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Me
     if (keypoints != nullptr) {
       given = PointsTensor(ToCanonical(keypoints->cast<float>(), frame));
     }
-    // Joint placement skins targets too, so they need the per-point encoding as well.
-    const bool place = !given.defined() && net->joint_placement_rounds() > 0 &&
-                       !WeightPlacedJoints(net->tree()).empty();
-    MeshAnalysis m = net->Analyze(in.points, facing, source || place, in.samples, given);
+    MeshAnalysis m = net->Analyze(in.points, facing, source, in.samples, given);
+    if (!given.defined()) PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
     at::Tensor weights;
-    if (place) {
-      weights = PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
-    } else if (source) {
-      weights = net->Skin(m);
-    }
-    if (!source) weights = at::Tensor();
     AnalysisResult out;
     out.keypoints = FromCanonical(ToVertices(m.keypoints), frame).cast<double>();
-    if (source) out.weights = ToWeights(weights);
+    if (source) {
+      weights = net->Skin(m);
+      out.weights = ToWeights(weights);
+    }
     if (!out.keypoints.allFinite() || !out.weights.allFinite()) {
       return absl::InternalError("the model produced non-finite keypoints or weights");
     }

@@ -42,20 +42,19 @@ at::Tensor WeightBoundaryCentroids(const KinematicTree& tree, const at::Tensor& 
   return at::where(mass > 1e-12, centroid, points.mean(1, /*keepdim=*/true).expand_as(centroid));
 }
 
-at::Tensor PlaceJointsFromWeights(PoseTransferNetImpl& net, MeshAnalysis& analysis, int rounds) {
+void PlaceJointsFromWeights(PoseTransferNetImpl& net, MeshAnalysis& analysis, int rounds) {
   const std::vector<int64_t> placed = WeightPlacedJoints(net.tree());
-  at::Tensor weights = net.Skin(analysis);
-  if (placed.empty()) return weights;
+  if (rounds <= 0 || placed.empty()) return;
   const at::Tensor index = at::tensor(placed, at::kLong);
+  MeshAnalysis subset = net.PooledSubset(analysis);
   for (int round = 0; round < rounds; ++round) {
-    if (round > 0) weights = net.Skin(analysis);
     const at::Tensor target =
-        WeightBoundaryCentroids(net.tree(), analysis.points, weights).index_select(1, index);
-    const at::Tensor current = analysis.keypoints.index_select(1, index);
-    analysis.keypoints = analysis.keypoints.index_copy(
+        WeightBoundaryCentroids(net.tree(), subset.points, net.Skin(subset)).index_select(1, index);
+    const at::Tensor current = subset.keypoints.index_select(1, index);
+    subset.keypoints = subset.keypoints.index_copy(
         1, index, current + kJointPlacementBlend * (target - current));
   }
-  return weights;
+  analysis.keypoints = subset.keypoints;
 }
 
 }  // namespace posetransfer::pipeline

@@ -34,13 +34,12 @@ std::vector<int64_t> WeightPlacedJoints(const KinematicTree& tree);
 at::Tensor WeightBoundaryCentroids(const KinematicTree& tree, const at::Tensor& points,
                                    const at::Tensor& weights);
 
-/// `rounds` rounds of: skin `analysis` (net.Skin), then move its keypoints'
-/// WeightPlacedJoints kJointPlacementBlend of the way to those weights'
-/// WeightBoundaryCentroids. Returns the last round's weights (B, N, K), those of the
-/// keypoints before the last move; with rounds = 0 (or a tree without such joints) the
-/// keypoints stay and the weights are those of net.Skin. `analysis` needs the per-point
-/// encoding (Analyze with encode_points). The canonical frame throughout.
-at::Tensor PlaceJointsFromWeights(PoseTransferNetImpl& net, MeshAnalysis& analysis, int rounds);
+/// `rounds` rounds of: skin the PooledSubset of `analysis` (net.Skin), then move the
+/// keypoints' WeightPlacedJoints kJointPlacementBlend of the way to those weights'
+/// WeightBoundaryCentroids. Only analysis.keypoints change (none with rounds = 0 or a tree
+/// without such joints); a source's weights come after, from the placed keypoints. Works
+/// on a target's analysis too (PooledSubset encodes what Skin reads). The canonical frame.
+void PlaceJointsFromWeights(PoseTransferNetImpl& net, MeshAnalysis& analysis, int rounds);
 
 }  // namespace posetransfer::pipeline
 

@@ -436,6 +436,21 @@ at::Tensor PoseTransferNetImpl::Skin(const MeshAnalysis& mesh) {
       ForwardWithMeshFeatures(skin_head_, {mesh.local, mesh.global, distances * 10.0}), -1);
 }
 
+MeshAnalysis PoseTransferNetImpl::PooledSubset(const MeshAnalysis& mesh) {
+  MeshAnalysis subset = mesh;
+  subset.points = EvenlySpaced(mesh.points, kPooledPoints);
+  if (mesh.local.defined()) {
+    subset.local = EvenlySpaced(mesh.local, kPooledPoints);
+  } else {
+    // As Analyze encodes: the points turned to face +Z by the facing it used (all of them
+    // turned, as there, so that the numbers are the same).
+    subset.local = local_->forward(
+        EvenlySpaced(at::matmul(mesh.points, YawRotation(mesh.facing)), kPooledPoints));
+    subset.global = std::get<0>(global_->forward(subset.local).max(1));
+  }
+  return subset;
+}
+
 at::Tensor PoseTransferNetImpl::Refine(const MeshAnalysis& source, const at::Tensor& coarse) {
   // The coarse shape's own global feature tells the refiner which pose it is in.
   const at::Tensor coarse_global = std::get<0>(

@@ -156,6 +156,12 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// bone k (joint k -> its primary child).
   at::Tensor Skin(const MeshAnalysis& mesh);
 
+  /// `mesh` restricted to the kPooledPoints of its points (evenly spaced in input order)
+  /// that its global feature pools: their per-point encoding (computed here where `mesh`
+  /// has none, e.g. a target's analysis) and everything else as in `mesh`. What Skin
+  /// reads of those points, at a fraction of the cost of a large mesh's.
+  MeshAnalysis PooledSubset(const MeshAnalysis& mesh);
+
   /// Refinement F^R: offsets dV (B, N, 3) for the coarse LBS result `coarse` (B, N, 3)
   /// of `source`, with a mean of zero over the N points (a refinement deforms the mesh; it
   /// does not move it); the last layer starts at zero, so an untrained refiner is the

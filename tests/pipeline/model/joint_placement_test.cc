@@ -72,34 +72,54 @@ TEST(JointPlacement, PlacesTheLimbsFarJoints) {
   EXPECT_THAT(q, ::testing::Not(::testing::Contains("front_left_shoulder")));
 }
 
-// Rounds move exactly the placed joints, by half the way to the band centroids each time;
-// without rounds nothing moves and the weights are the skinning network's.
+// Rounds move exactly the placed joints, half the way to the band centroids of the
+// pooled points' weights; without rounds nothing moves.
 TEST(JointPlacement, MovesOnlyThePlacedJoints) {
   torch::NoGradGuard no_grad;
   at::manual_seed(5);
   PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
   net->eval();
   const synth::Character c = synth::BuildCharacter(Humanoid24Tree(), "p", 4);
-  const at::Tensor points = JointsToTensor(c.train.mesh.V).to(at::kFloat);
-  const MeshAnalysis detected = net->Analyze(points);
+  const MeshAnalysis detected = net->Analyze(JointsToTensor(c.train.mesh.V).to(at::kFloat));
   MeshAnalysis none = detected, placed = detected;
-  EXPECT_TRUE(PlaceJointsFromWeights(*net, none, 0).equal(net->Skin(detected)));
+  PlaceJointsFromWeights(*net, none, 0);
   EXPECT_TRUE(none.keypoints.equal(detected.keypoints));
-  const at::Tensor first = net->Skin(detected);
-  const at::Tensor weights = PlaceJointsFromWeights(*net, placed, 1);
-  EXPECT_TRUE(weights.equal(first));
-  const at::Tensor moved = (placed.keypoints - detected.keypoints).norm(2, -1)[0];  // (K,)
-  const std::vector<int64_t> joints = WeightPlacedJoints(net->tree());
+  PlaceJointsFromWeights(*net, placed, 1);
+  const MeshAnalysis pooled = net->PooledSubset(detected);
   const at::Tensor expected =
-      0.5 * (WeightBoundaryCentroids(net->tree(), points, first) - detected.keypoints);
+      0.5 * (WeightBoundaryCentroids(net->tree(), pooled.points, net->Skin(pooled)) -
+             detected.keypoints).norm(2, -1)[0];  // (K,)
+  const at::Tensor moved = (placed.keypoints - detected.keypoints).norm(2, -1)[0];
+  const std::vector<int64_t> joints = WeightPlacedJoints(net->tree());
   for (int64_t j = 0; j < net->tree().num_joints(); ++j) {
-    const bool is_placed = std::find(joints.begin(), joints.end(), j) != joints.end();
-    if (is_placed) {
-      EXPECT_NEAR(moved[j].item<double>(), expected[0][j].norm().item<double>(), 1e-5) << j;
+    if (std::find(joints.begin(), joints.end(), j) != joints.end()) {
+      EXPECT_NEAR(moved[j].item<double>(), expected[j].item<double>(), 1e-5) << j;
+      EXPECT_GT(moved[j].item<double>(), 0.0) << j;
     } else {
       EXPECT_EQ(moved[j].item<double>(), 0.0) << j;
     }
   }
+}
+
+// A target's analysis has no per-point encoding; its pooled subset encodes those points
+// as a source's analysis of the same mesh does, with the same global feature.
+TEST(JointPlacement, PooledSubsetOfATargetEncodesAsASourceDoes) {
+  torch::NoGradGuard no_grad;
+  at::manual_seed(6);
+  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+  net->eval();
+  const synth::Character c = synth::BuildCharacter(Humanoid24Tree(), "q", 5);
+  const at::Tensor points = JointsToTensor(c.train.mesh.V).to(at::kFloat);
+  ASSERT_GT(points.size(1), kPooledPoints);
+  const MeshAnalysis source = net->Analyze(points);
+  const MeshAnalysis target = net->Analyze(points, at::Tensor(), /*encode_points=*/false);
+  ASSERT_FALSE(target.local.defined());
+  const MeshAnalysis a = net->PooledSubset(source), b = net->PooledSubset(target);
+  EXPECT_EQ(a.points.size(1), kPooledPoints);
+  EXPECT_TRUE(a.points.equal(b.points));
+  EXPECT_TRUE(at::allclose(a.local, b.local, 1e-5, 1e-6));
+  EXPECT_TRUE(at::allclose(a.global, b.global, 1e-5, 1e-6));
+  EXPECT_TRUE(at::allclose(net->Skin(a), net->Skin(b), 1e-5, 1e-6));
 }
 
 // A shipped model on generated characters it was not trained on, in sampled poses: the

@@ -756,8 +756,9 @@ TEST_F(PoseTransferRunnerTest, TransfersAnyVertexCountAndRefusesBadMeshes) {
               StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
-// A target needs no skinning: its cheaper analysis gives the same keypoints and the same
-// transfer, and cannot stand in for a source.
+// A target needs no skinning: its cheaper analysis gives the same keypoints (up to float
+// rounding: its joint placement encodes only the pooled points) and the same transfer, and
+// cannot stand in for a source.
 TEST_F(PoseTransferRunnerTest, TargetAnalysisSkipsTheWeightsButNotTheResult) {
   PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult s, runner->Analyze(a.train.mesh, {}));
   PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult full, runner->Analyze(b.test.mesh, {}));
@@ -765,7 +766,7 @@ TEST_F(PoseTransferRunnerTest, TargetAnalysisSkipsTheWeightsButNotTheResult) {
                           runner->Analyze(b.test.mesh, {}, AnalysisRole::kTarget));
   EXPECT_EQ(full.weights.rows(), b.test.mesh.num_vertices());
   EXPECT_EQ(t.weights.size(), 0);
-  EXPECT_TRUE(t.keypoints.isApprox(full.keypoints));
+  EXPECT_TRUE(t.keypoints.isApprox(full.keypoints, 1e-6));
   PT_ASSERT_OK_AND_ASSIGN(const RunnerResult via_full,
                           runner->Transfer(*s.analysis, *full.analysis, {}));
   PT_ASSERT_OK_AND_ASSIGN(const RunnerResult via_target,
