@@ -25,7 +25,8 @@ ABSL_FLAG(bool, mirror_keypoints, false,
           "(more accurate keypoints, about 15 ms more per 7k-vertex mesh)");
 ABSL_FLAG(int, joint_placement_rounds, -1,
           "rounds of joint placement from skinning weights after detection (0 = none, up to 8, "
-          "-1 = the default, 2; each round runs the skinning network once more per mesh)");
+          "-1 = the default, 2; each round runs the skinning network on 1,024 points of each "
+          "mesh)");
 ABSL_FLAG(int, cache_entries, 64, "source analyses kept for repeated sources (0 = off)");
 ABSL_FLAG(std::string, metrics_address, "", "host:port for Prometheus /metrics ('' = off)");
 ABSL_FLAG(double, drain_seconds, 10.0, "on SIGTERM, how long in-flight calls may finish");

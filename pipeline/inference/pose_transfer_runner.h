@@ -33,8 +33,8 @@ struct RunnerOptions {
   /// Rounds of joint placement from skinning weights after detection (0 = none, at most
   /// 8; see pipeline/model/joint_placement.h): the limbs' far joints (knees, ankles, feet,
   /// elbows, wrists, hands and a quadruped's legs) move to where the weights pass from
-  /// bone to bone. Each round runs the skinning network once, on targets too. -1: the
-  /// default (2); the README has what it gains and costs.
+  /// bone to bone. Each round runs the skinning network once on 1,024 of the mesh's
+  /// points, targets' too. -1: the default (2); the README has what it gains and costs.
   int joint_placement_rounds = -1;
 };
 
