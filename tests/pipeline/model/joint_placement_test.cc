@@ -1,6 +1,7 @@
 // Joint placement from skinning weights: the band centroid, which joints it moves, and
 // what it does for a shipped model's keypoints on characters it has not seen.
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <random>
@@ -27,6 +28,14 @@ namespace posetransfer::pipeline {
 namespace {
 
 using ::posetransfer::testing::StatusIs;
+
+// A small untrained humanoid network (seeded), outside training.
+PoseTransferNet UntrainedHumanoidNet(uint64_t seed) {
+  at::manual_seed(seed);
+  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+  net->eval();
+  return net;
+}
 
 // A tube along +X (x in [0, 1], radius 0.05) whose weights pass from left_hip's bone to
 // left_knee's around x = 0.6: the knee's band centroid is on the axis at x = 0.6. Joints
@@ -76,9 +85,7 @@ TEST(JointPlacement, PlacesTheLimbsFarJoints) {
 // pooled points' weights; without rounds nothing moves.
 TEST(JointPlacement, MovesOnlyThePlacedJoints) {
   torch::NoGradGuard no_grad;
-  at::manual_seed(5);
-  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
-  net->eval();
+  PoseTransferNet net = UntrainedHumanoidNet(5);
   const synth::Character c = synth::BuildCharacter(Humanoid24Tree(), "p", 4);
   const MeshAnalysis detected = net->Analyze(JointsToTensor(c.train.mesh.V).to(at::kFloat));
   MeshAnalysis none = detected, placed = detected;
@@ -105,9 +112,7 @@ TEST(JointPlacement, MovesOnlyThePlacedJoints) {
 // as a source's analysis of the same mesh does, with the same global feature.
 TEST(JointPlacement, PooledSubsetOfATargetEncodesAsASourceDoes) {
   torch::NoGradGuard no_grad;
-  at::manual_seed(6);
-  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
-  net->eval();
+  PoseTransferNet net = UntrainedHumanoidNet(6);
   const synth::Character c = synth::BuildCharacter(Humanoid24Tree(), "q", 5);
   const at::Tensor points = JointsToTensor(c.train.mesh.V).to(at::kFloat);
   ASSERT_GT(points.size(1), kPooledPoints);
