@@ -1,6 +1,7 @@
 // Per-request cost of the shipped humanoid model on this machine: one transfer of two
 // ~7k-vertex meshes through PoseTransferRunner, and its parts (a cached source skips its
-// analysis; a sphere, whose facing is ambiguous, gets the 8-turn facing ensemble).
+// analysis; a sphere, whose facing is ambiguous, gets the 8-turn facing ensemble and the
+// vote check of its facing).
 //   build/bin/transfer_benchmark [--benchmark_filter=...]
 // Reads the newest version of models/humanoid (or the version directory in the
 // POSETRANSFER_MODEL environment variable) and samples/ relative to the project root
@@ -37,14 +38,21 @@ const Fixture* Load() {
       model = absl::StrCat(root, "/models/humanoid/", HighestModelVersion(root + "/models", "humanoid"));
     }
     // POSETRANSFER_MIRROR_KEYPOINTS=1: RunnerOptions::mirror_keypoints;
-    // POSETRANSFER_JOINT_PLACEMENT_ROUNDS=N: RunnerOptions::joint_placement_rounds.
+    // POSETRANSFER_JOINT_PLACEMENT_ROUNDS=N: RunnerOptions::joint_placement_rounds;
+    // POSETRANSFER_FACING_VOTE_CHECK=0: RunnerOptions::facing_vote_check off.
     const bool mirror = std::getenv("POSETRANSFER_MIRROR_KEYPOINTS") != nullptr;
     const char* rounds_text = std::getenv("POSETRANSFER_JOINT_PLACEMENT_ROUNDS");
     const int rounds = rounds_text != nullptr ? std::atoi(rounds_text) : -1;
-    std::fprintf(stderr, "transfer_benchmark: %s%s, joint placement rounds %d (-1: default)\n",
-                 model.c_str(), mirror ? ", mirror_keypoints" : "", rounds);
-    auto runner = PoseTransferRunner::Load(
-        model, {.threads = 2, .mirror_keypoints = mirror, .joint_placement_rounds = rounds});
+    const char* vote_text = std::getenv("POSETRANSFER_FACING_VOTE_CHECK");
+    const bool vote = vote_text == nullptr || std::string(vote_text) != "0";
+    std::fprintf(stderr,
+                 "transfer_benchmark: %s%s, joint placement rounds %d (-1: default)%s\n",
+                 model.c_str(), mirror ? ", mirror_keypoints" : "", rounds,
+                 vote ? "" : ", no facing vote check");
+    auto runner = PoseTransferRunner::Load(model, {.threads = 2,
+                                                   .mirror_keypoints = mirror,
+                                                   .joint_placement_rounds = rounds,
+                                                   .facing_vote_check = vote});
     // The 6,710-vertex sample as both source and target.
     auto s = ReadMeshFile(root + "/samples/humanoid_tgt.obj");
     auto t = ReadMeshFile(root + "/samples/humanoid_tgt.obj");

@@ -80,6 +80,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferServer>> PoseTransferServer::Start(
   runner.limits.max_vertices = options.limits.max_vertices;
   runner.mirror_keypoints = options.mirror_keypoints;
   runner.joint_placement_rounds = options.joint_placement_rounds;
+  runner.facing_vote_check = options.facing_vote_check;
   ModelManagerOptions m;
   m.root = options.model_root;
   m.policy = options.policy;

@@ -36,6 +36,8 @@ struct ServerOptions {
   bool mirror_keypoints = false;
   /// pipeline::RunnerOptions::joint_placement_rounds for every model (-1: the default).
   int joint_placement_rounds = -1;
+  /// pipeline::RunnerOptions::facing_vote_check for every model.
+  bool facing_vote_check = true;
   /// Source analyses kept (0 disables the cache).
   size_t analysis_cache_entries = 64;
   /// "host:port" of /metrics, or "" for none.

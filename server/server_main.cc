@@ -27,6 +27,10 @@ ABSL_FLAG(int, joint_placement_rounds, -1,
           "rounds of joint placement from skinning weights after detection (0 = none, up to 8, "
           "-1 = the default, 2; each round runs the skinning network on 1,024 points of each "
           "mesh)");
+ABSL_FLAG(bool, facing_vote_check, true,
+          "turn an estimated facing round where the keypoint detector's votes are clearly "
+          "sharper from behind and the facing network finds that plausible (extra detector "
+          "passes for those meshes only)");
 ABSL_FLAG(int, cache_entries, 64, "source analyses kept for repeated sources (0 = off)");
 ABSL_FLAG(std::string, metrics_address, "", "host:port for Prometheus /metrics ('' = off)");
 ABSL_FLAG(double, drain_seconds, 10.0, "on SIGTERM, how long in-flight calls may finish");
@@ -65,6 +69,7 @@ int Run() {
   o.torch_threads = absl::GetFlag(FLAGS_torch_threads);
   o.mirror_keypoints = absl::GetFlag(FLAGS_mirror_keypoints);
   o.joint_placement_rounds = absl::GetFlag(FLAGS_joint_placement_rounds);
+  o.facing_vote_check = absl::GetFlag(FLAGS_facing_vote_check);
   o.analysis_cache_entries = static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_cache_entries)));
   o.metrics_address = absl::GetFlag(FLAGS_metrics_address);
   o.log_requests = absl::GetFlag(FLAGS_log_requests);

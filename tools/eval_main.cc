@@ -58,6 +58,9 @@ ABSL_FLAG(bool, mirror_keypoints, false,
 ABSL_FLAG(int32_t, joint_placement_rounds, -1,
           "With --model: rounds of joint placement from skinning weights "
           "(RunnerOptions::joint_placement_rounds; 0: none, -1: the default).");
+ABSL_FLAG(bool, facing_vote_check, true,
+          "With --model: turn an estimated facing round where the detector's votes say so "
+          "(RunnerOptions::facing_vote_check; --nofacing_vote_check: never).");
 ABSL_FLAG(int32_t, fit_steps, 0,
           "With --method model: steps of the surface fit of each target's keypoints "
           "(TransferOptions::fit_steps; 0: none).");
@@ -98,7 +101,8 @@ absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
   return pipeline::PoseTransferRunner::Load(
       absl::GetFlag(FLAGS_model),
       {.mirror_keypoints = absl::GetFlag(FLAGS_mirror_keypoints),
-       .joint_placement_rounds = absl::GetFlag(FLAGS_joint_placement_rounds)});
+       .joint_placement_rounds = absl::GetFlag(FLAGS_joint_placement_rounds),
+       .facing_vote_check = absl::GetFlag(FLAGS_facing_vote_check)});
 }
 
 // Which meshes' labelled keypoints the model is given (--labelled_keypoints).

@@ -229,6 +229,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   state->options = options;
   PT_ASSIGN_OR_RETURN(state->model, LoadModelVersion(directory));
   state->model.net->set_mirror_keypoints(options.mirror_keypoints);
+  state->model.net->set_facing_vote_check(options.facing_vote_check);
   if (options.joint_placement_rounds >= 0) {
     state->model.net->set_joint_placement_rounds(options.joint_placement_rounds);
   }

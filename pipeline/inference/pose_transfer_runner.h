@@ -36,6 +36,12 @@ struct RunnerOptions {
   /// bone to bone. Each round runs the skinning network once on 1,024 of the mesh's
   /// points, targets' too. -1: the default (2); the README has what it gains and costs.
   int joint_placement_rounds = -1;
+  /// An estimated facing is turned round where the facing network finds the opposite
+  /// plausible and the detector's votes are clearly sharper from that side
+  /// (PoseTransferNetImpl::set_facing_vote_check, TurnByVotes; models with the learned
+  /// front/back check keep its answer). Four extra detector readings, for the meshes whose
+  /// opposite facing holds at least kFacingOppositeRatio of the estimate's probability only.
+  bool facing_vote_check = true;
 };
 
 /// InvalidArgument for options a runner cannot take (joint_placement_rounds out of range),

@@ -1,5 +1,7 @@
 #include "pipeline/model/pose_transfer_net.h"
 
+#include <cmath>
+#include <utility>
 #include <vector>
 
 #include <ATen/Parallel.h>
@@ -292,14 +294,33 @@ at::Tensor PoseTransferNetImpl::FacingLogProbsOverTurns(const at::Tensor& points
   return sum / static_cast<double>(turn_indices.size());
 }
 
-at::Tensor FacingIsAmbiguous(const at::Tensor& log_p) {
+namespace {
+
+// The probabilities (B,) within one bin of the best bin of facing log-probabilities
+// (B, kFacingBins) and within one bin of the bin opposite it.
+std::pair<at::Tensor, at::Tensor> NearBestAndOpposite(const at::Tensor& log_p) {
   const at::Tensor p = at::softmax(log_p, -1);
-  // Probability within one bin of bins c (B, 1).
   auto near = [&](const at::Tensor& c) { return p.gather(1, BinAndNeighbours(c)).sum(1); };
   const at::Tensor best = p.argmax(-1, true);
-  const at::Tensor at_best = near(best);
-  const at::Tensor opposite = near((best + kFacingBins / 2).remainder(kFacingBins));
+  return {near(best), near((best + kFacingBins / 2).remainder(kFacingBins))};
+}
+
+}  // namespace
+
+at::Tensor FacingIsAmbiguous(const at::Tensor& log_p) {
+  const auto [at_best, opposite] = NearBestAndOpposite(log_p);
   return (opposite > kFacingOppositeRatio * at_best) | (at_best < kFacingMinConfidence);
+}
+
+at::Tensor OppositeFacingLogRatio(const at::Tensor& facing_log_p) {
+  const auto [at_best, opposite] = NearBestAndOpposite(facing_log_p);
+  return (opposite / at_best).log();
+}
+
+at::Tensor TurnByVotes(const at::Tensor& facing_log_p, const at::Tensor& gain) {
+  const at::Tensor log_ratio = OppositeFacingLogRatio(facing_log_p);
+  return (log_ratio >= std::log(kFacingOppositeRatio)) &
+         (log_ratio + kFacingVoteWeight * gain > 0);
 }
 
 at::Tensor PoseTransferNetImpl::FacingLogitsOverTurns(const at::Tensor& points) {
@@ -368,6 +389,20 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
       align(m.facing);
     }
   }
+  // Without the learned check, the detector's votes may turn an estimate round; their
+  // extra readings run only where the facing network finds the opposite plausible.
+  if (facing_vote_check_ && !facing_check_head_ && own_encoder && !is_training() &&
+      !facing.defined() && !keypoints.defined() &&
+      (OppositeFacingLogRatio(m.facing_logits) >= std::log(kFacingOppositeRatio))
+          .any()
+          .item<bool>()) {
+    const at::Tensor turn =
+        TurnByVotes(m.facing_logits, AlignedVoteGain(detector_reads, m, in)).unsqueeze(-1);
+    if (turn.any().item<bool>()) {
+      m.facing = at::where(turn, -m.facing, m.facing);
+      align(m.facing);
+    }
+  }
   // With mirror_keypoints_, outside training, a symmetric detector with its own encoder
   // also reads the mirror image (x -> -x facing +Z: left and right swap) and the two
   // answers are averaged. The two run one after the other (as one batch of two they took
@@ -397,6 +432,39 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   m.twist = twist_head_->forward(at::cat({in.global, relative}, -1))
                 .view({points.size(0), tree_.num_joints(), 2});
   return m;
+}
+
+at::Tensor PoseTransferNetImpl::VoteEntropy(const KeypointInputs& in) {
+  const int64_t b = in.points.size(0), n = in.points.size(1), k = tree_.num_joints();
+  const at::Tensor scores =
+      ForwardWithMeshFeatures(keypoint_head_, {in.features, in.global}).view({b, n, k, 4});
+  const at::Tensor log_w = at::log_softmax(scores.select(-1, 0), /*dim=*/1);  // (B, N, K)
+  return -(log_w.exp() * log_w).sum(1).mean(-1);
+}
+
+at::Tensor PoseTransferNetImpl::AlignedVoteGain(const at::Tensor& aligned,
+                                                const MeshAnalysis& shared,
+                                                const KeypointInputs& in) {
+  // Turned by pi about +Y: x, z -> -x, -z; the mirror: x -> -x. Neither changes which
+  // points are nearest to which, so all four readings share the voters' neighbours. They
+  // run one after the other (as one batch of three they took twice as long).
+  const at::Tensor turned = aligned * at::tensor({-1.0f, 1.0f, -1.0f}, aligned.options());
+  const at::Tensor mirror = at::tensor({-1.0f, 1.0f, 1.0f}, aligned.options());
+  auto entropy = [&](const at::Tensor& reads) {
+    return VoteEntropy(KeypointFeatures(reads, shared, in.neighbours));
+  };
+  const at::Tensor plain = VoteEntropy(in) - entropy(turned);
+  const at::Tensor mirrored = entropy(aligned * mirror) - entropy(turned * mirror);
+  return (plain + mirrored) * 0.5;
+}
+
+at::Tensor PoseTransferNetImpl::FacingVoteGain(const at::Tensor& points, const at::Tensor& facing,
+                                               const at::Tensor& samples) {
+  TORCH_CHECK(options_.keypoint_neighbours > 0,
+              "FacingVoteGain needs the detector's own encoder (keypoint_neighbours > 0)");
+  const at::Tensor aligned = at::matmul(samples.defined() ? samples : points, YawRotation(facing));
+  const MeshAnalysis shared;  // the detector's own encoder reads nothing of it
+  return AlignedVoteGain(aligned, shared, KeypointFeatures(aligned, shared));
 }
 
 std::pair<at::Tensor, at::Tensor> PoseTransferNetImpl::DetectAlignedKeypoints(

@@ -91,6 +91,11 @@ inline constexpr double kFacingMinConfidence = 0.5;
 inline constexpr int kDefaultJointPlacementRounds = 2;
 /// The front/back check turns an estimated facing round when its logit is below this.
 inline constexpr double kFacingCheckThreshold = 0.0;
+/// The vote check (TurnByVotes): an estimated facing is turned round where
+/// log(P(opposite) / P(estimate)) + kFacingVoteWeight x FacingVoteGain > 0, and only where
+/// P(opposite) >= kFacingOppositeRatio x P(estimate) (elsewhere the detector does not run
+/// the extra readings). P: the facing network's probability within one bin of each.
+inline constexpr double kFacingVoteWeight = 12.0;
 /// Points the keypoint detector's edge encoder sees (evenly spaced in input order).
 inline constexpr int64_t kKeypointPoints = 1024;
 /// Points whose per-point features the shared encoder's global feature max-pools (evenly
@@ -124,7 +129,9 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// (FacingFromJoints) instead of an estimate.
   /// With options().facing_check, MeshAnalysis::facing_check scores the facing used; outside
   /// training, an estimated facing whose check logit is under kFacingCheckThreshold is
-  /// turned by pi (a given facing or one from given keypoints is kept).
+  /// turned by pi (a given facing or one from given keypoints is kept). Without it, and
+  /// with the detector's own encoder and set_facing_vote_check (the default), an estimated
+  /// facing is turned by pi where TurnByVotes says so.
   MeshAnalysis Analyze(const at::Tensor& points, const at::Tensor& facing = at::Tensor(),
                        bool encode_points = true, const at::Tensor& samples = at::Tensor(),
                        const at::Tensor& keypoints = at::Tensor());
@@ -139,6 +146,17 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// that the turned points face +Z. The detector's encoder runs without gradient (the
   /// check reads its feature detached, as in Analyze). Requires options().facing_check.
   at::Tensor FacingCheckLogits(const at::Tensor& points, const at::Tensor& facing);
+
+  /// How much sharper the detector's votes are when it reads the points turned round: the
+  /// mean over the joints of the entropy (nats) of each joint's vote weights over its
+  /// voters (the first stage's soft-argmax) for `points` (B, N, 3) turned to face +Z by
+  /// `facing` (B, 2), less that for the points turned by facing + pi, averaged over the
+  /// plain and the mirror (x -> -x) reading of each. (B,); antisymmetric in `facing`.
+  /// `samples` as in Analyze. Requires the detector's own encoder (keypoint_neighbours > 0).
+  /// A detector trained on bodies seen from the front reads a body seen from behind less
+  /// sharply, so a positive gain says the facing may be turned round (TurnByVotes).
+  at::Tensor FacingVoteGain(const at::Tensor& points, const at::Tensor& facing,
+                            const at::Tensor& samples = at::Tensor());
 
   /// Mean log-probabilities (B, kFacingBins) of FacingLogits over the points turned by
   /// multiples of 2 pi / kFacingTurns, each mapped back to the input's bins, and over up
@@ -180,6 +198,11 @@ class PoseTransferNetImpl : public torch::nn::Module {
   void set_joint_placement_rounds(int rounds) { joint_placement_rounds_ = rounds; }
   int joint_placement_rounds() const { return joint_placement_rounds_; }
 
+  /// Whether Analyze, outside training, turns an estimated facing round where the
+  /// detector's votes say so (TurnByVotes; on by default). Not part of the checkpoint. Set
+  /// before sharing the module.
+  void set_facing_vote_check(bool on) { facing_vote_check_ = on; }
+
   const KinematicTree& tree() const { return tree_; }
   const PoseTransferNetOptions& options() const { return options_; }
 
@@ -201,9 +224,16 @@ class PoseTransferNetImpl : public torch::nn::Module {
   // The detector's keypoints (B, K, 3) facing +Z, from what it reads of points turned to
   // face +Z, and the first stage's (undefined with one stage).
   std::pair<at::Tensor, at::Tensor> DetectAlignedKeypoints(const KeypointInputs& in);
+  // Mean over the joints of the entropy of each joint's first-stage vote weights (B,).
+  at::Tensor VoteEntropy(const KeypointInputs& in);
+  // FacingVoteGain of the points the detector reads, already turned to face +Z
+  // (`aligned`, whose KeypointFeatures are `in`).
+  at::Tensor AlignedVoteGain(const at::Tensor& aligned, const MeshAnalysis& shared,
+                             const KeypointInputs& in);
   const std::vector<int64_t> mirror_;  // MirrorJoints(tree_)
   bool mirror_keypoints_ = false;
   int joint_placement_rounds_ = kDefaultJointPlacementRounds;
+  bool facing_vote_check_ = true;
 
   torch::nn::Sequential facing_edges_{nullptr}, facing_encoder_{nullptr}, facing_head_{nullptr};
   torch::nn::Sequential keypoint_edges_{nullptr}, keypoint_encoder_{nullptr},
@@ -228,6 +258,16 @@ at::Tensor FacingBin(const at::Tensor& cos_sin);
 /// Whether each facing estimate, log-probabilities (B, kFacingBins) of the yaw bins, is
 /// ambiguous (kFacingOppositeRatio, kFacingMinConfidence). (B,) bool.
 at::Tensor FacingIsAmbiguous(const at::Tensor& log_p);
+
+/// Whether the vote check turns each facing estimate round (B,) bool: from the facing
+/// network's log-probabilities (B, kFacingBins), whose best bin the estimate is in, and
+/// FacingVoteGain (B,) at the estimate (kFacingVoteWeight, kFacingOppositeRatio).
+at::Tensor TurnByVotes(const at::Tensor& facing_log_p, const at::Tensor& gain);
+
+/// log(P(opposite) / P(best)) (B,) of facing log-probabilities (B, kFacingBins): the
+/// probability within one bin of the bin opposite the best against that within one bin
+/// of the best.
+at::Tensor OppositeFacingLogRatio(const at::Tensor& facing_log_p);
 
 /// Rotations about +Y (B, 3, 3) from (cos, sin) pairs (B, 2), normalised first.
 at::Tensor YawRotation(const at::Tensor& cos_sin);

@@ -1,0 +1,135 @@
+// The vote check of the facing: its rule, its wiring into Analyze, and the premise it
+// rests on (a shipped detector reads unseen bodies more sharply from the front).
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include <ATen/ATen.h>
+#include <gtest/gtest.h>
+#include <torch/nn.h>
+
+#include "absl/strings/str_cat.h"
+#include "pipeline/geometry/canonical_frame.h"
+#include "pipeline/inference/transfer_with_network.h"
+#include "pipeline/kinematics/tensor_convert.h"
+#include "pipeline/model/model_repository.h"
+#include "pipeline/model/pose_transfer_net.h"
+#include "pipeline/skeleton/standard_trees.h"
+#include "pipeline/synth/character.h"
+#include "pipeline/synth/pose_mesh.h"
+#include "pipeline/synth/poses.h"
+
+namespace posetransfer::pipeline {
+namespace {
+
+// Facing log-probabilities (1, kFacingBins) with `best` holding most of the mass and the
+// bin opposite it `ratio` times as much; every other bin 1e-6 of it.
+at::Tensor TwoPeaks(int64_t best, double ratio) {
+  at::Tensor p = at::full({1, kFacingBins}, 1e-6, at::kDouble);
+  p[0][best] = 1.0;
+  p[0][(best + kFacingBins / 2) % kFacingBins] = ratio;
+  return (p / p.sum()).log();
+}
+
+TEST(FacingVote, TurnsWhereTheOppositeIsPlausibleAndTheVotesClearlyPreferIt) {
+  struct Case {
+    double ratio, gain;
+    bool turn;
+  };
+  // kFacingVoteWeight 12: log(0.5) + 12 x 0.1 > 0 > log(0.5) + 12 x 0.05.
+  // Under kFacingOppositeRatio (0.05) nothing turns.
+  const std::vector<Case> cases = {{0.5, 0.1, true},  {0.5, 0.05, false}, {0.06, 0.3, true},
+                                   {0.06, 0.2, false}, {0.03, 2.0, false}, {0.9, -0.01, false}};
+  for (const Case& c : cases) {
+    const at::Tensor log_p = TwoPeaks(5, c.ratio);
+    // The other bins' 1e-6 each (two beside each peak) are in the windows too.
+    EXPECT_NEAR(OppositeFacingLogRatio(log_p).item<double>(),
+                std::log((c.ratio + 2e-6) / (1 + 2e-6)), 1e-6);
+    EXPECT_EQ(TurnByVotes(log_p, at::full({1}, c.gain, at::kDouble)).item<bool>(), c.turn)
+        << "ratio " << c.ratio << ", gain " << c.gain;
+  }
+}
+
+TEST(FacingVote, GainChangesSignWhenTheFacingTurnsRound) {
+  at::manual_seed(3);
+  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const at::Tensor points = at::randn({2, 400, 3}) * at::tensor({0.2f, 0.8f, 0.1f});
+  const at::Tensor facing = at::tensor({1.0f, 0.0f, 0.6f, -0.8f}).view({2, 2});
+  const at::Tensor gain = net->FacingVoteGain(points, facing);
+  ASSERT_EQ(gain.sizes().vec(), std::vector<int64_t>{2});
+  EXPECT_TRUE(at::allclose(net->FacingVoteGain(points, -facing), -gain, 1e-4, 1e-5));
+  EXPECT_GT(gain.abs().min().item<double>(), 0.0);
+}
+
+// Untrained networks (seeded), whose facing network finds every yaw about as likely:
+// Analyze turns an estimate round exactly where TurnByVotes says so, and then detects the
+// keypoints as for the given opposite facing. Both outcomes occur among the seeds.
+TEST(FacingVote, AnalyzeTurnsExactlyWhereTheRuleSays) {
+  torch::NoGradGuard no_grad;
+  int turned = 0, kept = 0;
+  for (uint64_t seed = 0; seed < 12; ++seed) {
+    at::manual_seed(seed);
+    PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+    net->eval();
+    const at::Tensor points = at::randn({1, 300, 3}) * at::tensor({0.2f, 0.8f, 0.1f});
+    net->set_facing_vote_check(false);
+    const MeshAnalysis plain = net->Analyze(points, at::Tensor(), false);
+    net->set_facing_vote_check(true);
+    const MeshAnalysis checked = net->Analyze(points, at::Tensor(), false);
+    const bool turn =
+        TurnByVotes(plain.facing_logits, net->FacingVoteGain(points, plain.facing)).item<bool>();
+    const at::Tensor expected = turn ? -plain.facing : plain.facing;
+    EXPECT_TRUE(at::allclose(checked.facing, expected, 1e-5, 1e-6)) << "seed " << seed;
+    EXPECT_TRUE(at::allclose(checked.keypoints,
+                             turn ? net->Analyze(points, expected, false).keypoints
+                                  : plain.keypoints,
+                             1e-5, 1e-6))
+        << "seed " << seed;
+    (turn ? turned : kept) += 1;
+  }
+  std::printf("vote check: %d of 12 estimates turned round\n", turned);
+  EXPECT_GT(turned, 0);
+  EXPECT_GT(kept, 0);
+}
+
+// What the check relies on: the shipped humanoid detector, on generated characters it
+// was not trained on, in sampled poses, reads each body more sharply from its labelled
+// front than from behind (a negative gain at the labelled facing).
+TEST(FacingVote, ShippedDetectorReadsUnseenBodiesSharperFromTheFront) {
+  absl::StatusOr<LoadedModel> loaded =
+      LoadModelVersion(POSETRANSFER_SOURCE_DIR "/models/humanoid/16");
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  PoseTransferNet net = loaded->net;
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const KinematicTree& tree = Humanoid24Tree();
+  std::mt19937_64 rng(78);
+  int sharper_from_front = 0, meshes = 0;
+  for (int identity = 0; identity < 4; ++identity) {
+    const synth::Character c =
+        synth::BuildCharacter(tree, absl::StrCat("unseen", identity), 950 + identity);
+    for (int p = 0; p < 2; ++p) {
+      const synth::PosedMesh posed = synth::PoseRestMesh(
+          tree, c.rest_joints, c.train.mesh.V, c.train.weights, synth::SamplePose(tree, rng));
+      const Mesh mesh{posed.V, c.train.mesh.F};
+      absl::StatusOr<CanonicalFrame> frame = FitCanonicalFrame(mesh.V, UpAxis::kPlusY);
+      ASSERT_TRUE(frame.ok()) << frame.status();
+      const NetworkInputs in = CanonicalInputs(net, mesh, *frame);
+      // The canonical frame of a +Y-up mesh only moves and scales it: the yaw is the rig's.
+      const at::Tensor label =
+          FacingFromJoints(tree, JointsToTensor(posed.joints).to(at::kFloat));  // (1, K, 3)
+      const double gain = net->FacingVoteGain(in.points, label, in.samples).item<double>();
+      std::printf("mesh %d: gain at the labelled facing %.3f\n", meshes, gain);
+      sharper_from_front += gain < 0;
+      ++meshes;
+    }
+  }
+  EXPECT_EQ(sharper_from_front, meshes);
+}
+
+}  // namespace
+}  // namespace posetransfer::pipeline
