@@ -3,23 +3,19 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <random>
 #include <vector>
 
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 #include <torch/nn.h>
 
-#include "absl/strings/str_cat.h"
 #include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/inference/transfer_with_network.h"
 #include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/model/model_repository.h"
 #include "pipeline/model/pose_transfer_net.h"
 #include "pipeline/skeleton/standard_trees.h"
-#include "pipeline/synth/character.h"
-#include "pipeline/synth/pose_mesh.h"
-#include "pipeline/synth/poses.h"
+#include "tests/testing/unseen_characters.h"
 
 namespace posetransfer::pipeline {
 namespace {
@@ -107,28 +103,21 @@ TEST(FacingVote, ShippedDetectorReadsUnseenBodiesSharperFromTheFront) {
   net->eval();
   torch::NoGradGuard no_grad;
   const KinematicTree& tree = Humanoid24Tree();
-  std::mt19937_64 rng(78);
-  int sharper_from_front = 0, meshes = 0;
-  for (int identity = 0; identity < 4; ++identity) {
-    const synth::Character c =
-        synth::BuildCharacter(tree, absl::StrCat("unseen", identity), 950 + identity);
-    for (int p = 0; p < 2; ++p) {
-      const synth::PosedMesh posed = synth::PoseRestMesh(
-          tree, c.rest_joints, c.train.mesh.V, c.train.weights, synth::SamplePose(tree, rng));
-      const Mesh mesh{posed.V, c.train.mesh.F};
-      absl::StatusOr<CanonicalFrame> frame = FitCanonicalFrame(mesh.V, UpAxis::kPlusY);
-      ASSERT_TRUE(frame.ok()) << frame.status();
-      const NetworkInputs in = CanonicalInputs(net, mesh, *frame);
-      // The canonical frame of a +Y-up mesh only moves and scales it: the yaw is the rig's.
-      const at::Tensor label =
-          FacingFromJoints(tree, JointsToTensor(posed.joints).to(at::kFloat));  // (1, K, 3)
-      const double gain = net->FacingVoteGain(in.points, label, in.samples).item<double>();
-      std::printf("mesh %d: gain at the labelled facing %.3f\n", meshes, gain);
-      sharper_from_front += gain < 0;
-      ++meshes;
-    }
+  const std::vector<testing::UnseenMesh> meshes =
+      testing::UnseenPosedMeshes(tree, 4, 2, /*first_seed=*/950, /*pose_seed=*/78);
+  int sharper_from_front = 0;
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    absl::StatusOr<CanonicalFrame> frame = FitCanonicalFrame(meshes[i].mesh.V, UpAxis::kPlusY);
+    ASSERT_TRUE(frame.ok()) << frame.status();
+    const NetworkInputs in = CanonicalInputs(net, meshes[i].mesh, *frame);
+    // The canonical frame of a +Y-up mesh only moves and scales it: the yaw is the rig's.
+    const at::Tensor label =
+        FacingFromJoints(tree, JointsToTensor(meshes[i].joints).to(at::kFloat));  // (1, K, 3)
+    const double gain = net->FacingVoteGain(in.points, label, in.samples).item<double>();
+    std::printf("mesh %zu: gain at the labelled facing %.3f\n", i, gain);
+    sharper_from_front += gain < 0;
   }
-  EXPECT_EQ(sharper_from_front, meshes);
+  EXPECT_EQ(sharper_from_front, static_cast<int>(meshes.size()));
 }
 
 }  // namespace

@@ -4,7 +4,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <memory>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -13,16 +12,14 @@
 #include <gtest/gtest.h>
 #include <torch/nn.h>
 
-#include "absl/strings/str_cat.h"
 #include "pipeline/inference/pose_transfer_runner.h"
 #include "pipeline/model/joint_placement.h"
 #include "pipeline/model/pose_transfer_net.h"
 #include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/skeleton/standard_trees.h"
 #include "pipeline/synth/character.h"
-#include "pipeline/synth/pose_mesh.h"
-#include "pipeline/synth/poses.h"
 #include "tests/testing/status_matchers.h"
+#include "tests/testing/unseen_characters.h"
 
 namespace posetransfer::pipeline {
 namespace {
@@ -140,26 +137,18 @@ TEST(JointPlacement, BringsAShippedModelsLimbJointsCloserToTheRig) {
   const KinematicTree& tree = Humanoid24Tree();
   const std::vector<int64_t> joints = WeightPlacedJoints(tree);
   double error[2] = {0, 0};
-  int meshes = 0;
-  std::mt19937_64 rng(77);
-  for (int identity = 0; identity < 4; ++identity) {
-    const synth::Character c =
-        synth::BuildCharacter(tree, absl::StrCat("unseen", identity), 900 + identity);
-    for (int p = 0; p < 2; ++p) {
-      const synth::PosedMesh posed = synth::PoseRestMesh(
-          tree, c.rest_joints, c.train.mesh.V, c.train.weights, synth::SamplePose(tree, rng));
-      const Mesh mesh{posed.V, c.train.mesh.F};
-      // Detected (as a source), then placed (as a target, whose analysis skins only for this).
-      for (int i = 0; i < 2; ++i) {
-        absl::StatusOr<AnalysisResult> a =
-            runners[i]->Analyze(mesh, {}, i == 0 ? AnalysisRole::kSource : AnalysisRole::kTarget);
-        ASSERT_TRUE(a.ok()) << a.status();
-        for (int64_t j : joints) error[i] += (a->keypoints.row(j) - posed.joints.row(j)).norm();
-      }
-      ++meshes;
+  const std::vector<testing::UnseenMesh> meshes =
+      testing::UnseenPosedMeshes(tree, 4, 2, /*first_seed=*/900, /*pose_seed=*/77);
+  for (const testing::UnseenMesh& posed : meshes) {
+    // Detected (as a source), then placed (as a target, whose analysis skins only for this).
+    for (int i = 0; i < 2; ++i) {
+      absl::StatusOr<AnalysisResult> a = runners[i]->Analyze(
+          posed.mesh, {}, i == 0 ? AnalysisRole::kSource : AnalysisRole::kTarget);
+      ASSERT_TRUE(a.ok()) << a.status();
+      for (int64_t j : joints) error[i] += (a->keypoints.row(j) - posed.joints.row(j)).norm();
     }
   }
-  const double n = static_cast<double>(meshes * joints.size());
+  const double n = static_cast<double>(meshes.size() * joints.size());
   std::printf("placed joints' mean error: detected %.1f mm, placed %.1f mm\n",
               error[0] / n * 1000, error[1] / n * 1000);
   EXPECT_LT(error[1], 0.95 * error[0]);

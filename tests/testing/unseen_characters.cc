@@ -1,0 +1,29 @@
+#include "tests/testing/unseen_characters.h"
+
+#include <random>
+
+#include "absl/strings/str_cat.h"
+#include "pipeline/synth/character.h"
+#include "pipeline/synth/pose_mesh.h"
+#include "pipeline/synth/poses.h"
+
+namespace posetransfer::testing {
+
+std::vector<UnseenMesh> UnseenPosedMeshes(const pipeline::KinematicTree& tree, int identities,
+                                          int poses, uint64_t first_seed, uint64_t pose_seed) {
+  std::vector<UnseenMesh> meshes;
+  std::mt19937_64 rng(pose_seed);
+  for (int identity = 0; identity < identities; ++identity) {
+    const pipeline::synth::Character c = pipeline::synth::BuildCharacter(
+        tree, absl::StrCat("unseen", identity), first_seed + identity);
+    for (int p = 0; p < poses; ++p) {
+      const pipeline::synth::PosedMesh posed =
+          pipeline::synth::PoseRestMesh(tree, c.rest_joints, c.train.mesh.V, c.train.weights,
+                                        pipeline::synth::SamplePose(tree, rng));
+      meshes.push_back({pipeline::Mesh{posed.V, c.train.mesh.F}, posed.joints});
+    }
+  }
+  return meshes;
+}
+
+}  // namespace posetransfer::testing
