@@ -120,5 +120,39 @@ TEST(FacingVote, ShippedDetectorReadsUnseenBodiesSharperFromTheFront) {
   EXPECT_EQ(sharper_from_front, static_cast<int>(meshes.size()));
 }
 
+// The check on 200 meshes of 50 generated characters that no data set holds, in sampled
+// poses: of the shipped model's facing estimates a half turn off the labelled facing
+// (FacingFromJoints of the rig) it turns some round, and it turns no right one wrong.
+TEST(FacingVote, MendsHalfTurnsOfUnseenBodiesAndBreaksNone) {
+  absl::StatusOr<LoadedModel> loaded =
+      LoadModelVersion(POSETRANSFER_SOURCE_DIR "/models/humanoid/16");
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  PoseTransferNet net = loaded->net;
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const KinematicTree& tree = Humanoid24Tree();
+  int off_without = 0, mended = 0, broken = 0;
+  for (const testing::UnseenMesh& u :
+       testing::UnseenPosedMeshes(tree, 50, 4, /*first_seed=*/5000, /*pose_seed=*/100)) {
+    absl::StatusOr<CanonicalFrame> frame = FitCanonicalFrame(u.mesh.V, UpAxis::kPlusY);
+    ASSERT_TRUE(frame.ok()) << frame.status();
+    const NetworkInputs in = CanonicalInputs(net, u.mesh, *frame);
+    const at::Tensor label = FacingFromJoints(tree, JointsToTensor(u.joints).to(at::kFloat));
+    bool off[2];
+    for (int check = 0; check < 2; ++check) {
+      net->set_facing_vote_check(check == 1);
+      const MeshAnalysis m = net->Analyze(in.points, at::Tensor(), false, in.samples);
+      off[check] = (m.facing * label).sum().item<double>() < 0;  // over 90 degrees off
+    }
+    off_without += off[0];
+    mended += off[0] && !off[1];
+    broken += !off[0] && off[1];
+  }
+  std::printf("half turns off: %d of 200 without the check; mended %d, broken %d\n",
+              off_without, mended, broken);
+  EXPECT_GT(mended, 0);
+  EXPECT_EQ(broken, 0);
+}
+
 }  // namespace
 }  // namespace posetransfer::pipeline
