@@ -95,25 +95,38 @@ TEST(FacingVote, AnalyzeTurnsExactlyWhereTheRuleSays) {
 // What the check relies on: the shipped humanoid detector, on generated characters it
 // was not trained on, in sampled poses, reads each body more sharply from its labelled
 // front than from behind (a negative gain at the labelled facing).
-TEST(FacingVote, ShippedDetectorReadsUnseenBodiesSharperFromTheFront) {
+// The shipped humanoid model's network (eval mode, as LoadModelVersion returns it).
+absl::StatusOr<PoseTransferNet> ShippedHumanoidNet() {
   absl::StatusOr<LoadedModel> loaded =
       LoadModelVersion(POSETRANSFER_SOURCE_DIR "/models/humanoid/16");
-  ASSERT_TRUE(loaded.ok()) << loaded.status();
-  PoseTransferNet net = loaded->net;
-  net->eval();
+  if (!loaded.ok()) return loaded.status();
+  return loaded->net;
+}
+
+// What `net` reads of an unseen mesh (+Y up), and the rig's facing (1, 2): the canonical
+// frame of a +Y-up mesh only moves and scales it, so the yaw is the rig's.
+struct ReadMesh {
+  NetworkInputs in;
+  at::Tensor label;
+};
+ReadMesh Read(const PoseTransferNet& net, const testing::UnseenMesh& u) {
+  absl::StatusOr<CanonicalFrame> frame = FitCanonicalFrame(u.mesh.V, UpAxis::kPlusY);
+  EXPECT_TRUE(frame.ok()) << frame.status();
+  return {CanonicalInputs(net, u.mesh, *frame),
+          FacingFromJoints(net->tree(), JointsToTensor(u.joints).to(at::kFloat))};
+}
+
+TEST(FacingVote, ShippedDetectorReadsUnseenBodiesSharperFromTheFront) {
+  absl::StatusOr<PoseTransferNet> shipped = ShippedHumanoidNet();
+  ASSERT_TRUE(shipped.ok()) << shipped.status();
+  PoseTransferNet net = *shipped;
   torch::NoGradGuard no_grad;
-  const KinematicTree& tree = Humanoid24Tree();
   const std::vector<testing::UnseenMesh> meshes =
-      testing::UnseenPosedMeshes(tree, 4, 2, /*first_seed=*/950, /*pose_seed=*/78);
+      testing::UnseenPosedMeshes(net->tree(), 4, 2, /*first_seed=*/950, /*pose_seed=*/78);
   int sharper_from_front = 0;
   for (size_t i = 0; i < meshes.size(); ++i) {
-    absl::StatusOr<CanonicalFrame> frame = FitCanonicalFrame(meshes[i].mesh.V, UpAxis::kPlusY);
-    ASSERT_TRUE(frame.ok()) << frame.status();
-    const NetworkInputs in = CanonicalInputs(net, meshes[i].mesh, *frame);
-    // The canonical frame of a +Y-up mesh only moves and scales it: the yaw is the rig's.
-    const at::Tensor label =
-        FacingFromJoints(tree, JointsToTensor(meshes[i].joints).to(at::kFloat));  // (1, K, 3)
-    const double gain = net->FacingVoteGain(in.points, label, in.samples).item<double>();
+    const ReadMesh r = Read(net, meshes[i]);
+    const double gain = net->FacingVoteGain(r.in.points, r.label, r.in.samples).item<double>();
     std::printf("mesh %zu: gain at the labelled facing %.3f\n", i, gain);
     sharper_from_front += gain < 0;
   }
@@ -124,25 +137,19 @@ TEST(FacingVote, ShippedDetectorReadsUnseenBodiesSharperFromTheFront) {
 // poses: of the shipped model's facing estimates a half turn off the labelled facing
 // (FacingFromJoints of the rig) it turns some round, and it turns no right one wrong.
 TEST(FacingVote, MendsHalfTurnsOfUnseenBodiesAndBreaksNone) {
-  absl::StatusOr<LoadedModel> loaded =
-      LoadModelVersion(POSETRANSFER_SOURCE_DIR "/models/humanoid/16");
-  ASSERT_TRUE(loaded.ok()) << loaded.status();
-  PoseTransferNet net = loaded->net;
-  net->eval();
+  absl::StatusOr<PoseTransferNet> shipped = ShippedHumanoidNet();
+  ASSERT_TRUE(shipped.ok()) << shipped.status();
+  PoseTransferNet net = *shipped;
   torch::NoGradGuard no_grad;
-  const KinematicTree& tree = Humanoid24Tree();
   int off_without = 0, mended = 0, broken = 0;
   for (const testing::UnseenMesh& u :
-       testing::UnseenPosedMeshes(tree, 50, 4, /*first_seed=*/5000, /*pose_seed=*/100)) {
-    absl::StatusOr<CanonicalFrame> frame = FitCanonicalFrame(u.mesh.V, UpAxis::kPlusY);
-    ASSERT_TRUE(frame.ok()) << frame.status();
-    const NetworkInputs in = CanonicalInputs(net, u.mesh, *frame);
-    const at::Tensor label = FacingFromJoints(tree, JointsToTensor(u.joints).to(at::kFloat));
+       testing::UnseenPosedMeshes(net->tree(), 50, 4, /*first_seed=*/5000, /*pose_seed=*/100)) {
+    const ReadMesh r = Read(net, u);
     bool off[2];
     for (int check = 0; check < 2; ++check) {
       net->set_facing_vote_check(check == 1);
-      const MeshAnalysis m = net->Analyze(in.points, at::Tensor(), false, in.samples);
-      off[check] = (m.facing * label).sum().item<double>() < 0;  // over 90 degrees off
+      const MeshAnalysis m = net->Analyze(r.in.points, at::Tensor(), false, r.in.samples);
+      off[check] = (m.facing * r.label).sum().item<double>() < 0;  // over 90 degrees off
     }
     off_without += off[0];
     mended += off[0] && !off[1];
