@@ -43,8 +43,9 @@ at::Tensor WeightBoundaryCentroids(const KinematicTree& tree, const at::Tensor& 
 }
 
 void PlaceJointsFromWeights(PoseTransferNetImpl& net, MeshAnalysis& analysis, int rounds) {
+  if (rounds <= 0) return;
   const std::vector<int64_t> placed = WeightPlacedJoints(net.tree());
-  if (rounds <= 0 || placed.empty()) return;
+  if (placed.empty()) return;
   const at::Tensor index = at::tensor(placed, at::kLong);
   MeshAnalysis subset = net.PooledSubset(analysis);
   for (int round = 0; round < rounds; ++round) {
