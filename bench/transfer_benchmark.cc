@@ -39,20 +39,24 @@ const Fixture* Load() {
     }
     // POSETRANSFER_MIRROR_KEYPOINTS=1: RunnerOptions::mirror_keypoints;
     // POSETRANSFER_JOINT_PLACEMENT_ROUNDS=N: RunnerOptions::joint_placement_rounds;
-    // POSETRANSFER_FACING_VOTE_CHECK=0: RunnerOptions::facing_vote_check off.
+    // POSETRANSFER_FACING_VOTE_CHECK=0: RunnerOptions::facing_vote_check off;
+    // POSETRANSFER_SKELETON_TWIST=0: RunnerOptions::skeleton_twist off.
     const bool mirror = std::getenv("POSETRANSFER_MIRROR_KEYPOINTS") != nullptr;
     const char* rounds_text = std::getenv("POSETRANSFER_JOINT_PLACEMENT_ROUNDS");
     const int rounds = rounds_text != nullptr ? std::atoi(rounds_text) : -1;
     const char* vote_text = std::getenv("POSETRANSFER_FACING_VOTE_CHECK");
     const bool vote = vote_text == nullptr || std::string(vote_text) != "0";
+    const char* twist_text = std::getenv("POSETRANSFER_SKELETON_TWIST");
+    const bool twist = twist_text == nullptr || std::string(twist_text) != "0";
     std::fprintf(stderr,
-                 "transfer_benchmark: %s%s, joint placement rounds %d (-1: default)%s\n",
+                 "transfer_benchmark: %s%s, joint placement rounds %d (-1: default)%s%s\n",
                  model.c_str(), mirror ? ", mirror_keypoints" : "", rounds,
-                 vote ? "" : ", no facing vote check");
+                 vote ? "" : ", no facing vote check", twist ? "" : ", no skeleton twist");
     auto runner = PoseTransferRunner::Load(model, {.threads = 2,
                                                    .mirror_keypoints = mirror,
                                                    .joint_placement_rounds = rounds,
-                                                   .facing_vote_check = vote});
+                                                   .facing_vote_check = vote,
+                                                   .skeleton_twist = twist});
     // The 6,710-vertex sample as both source and target.
     auto s = ReadMeshFile(root + "/samples/humanoid_tgt.obj");
     auto t = ReadMeshFile(root + "/samples/humanoid_tgt.obj");

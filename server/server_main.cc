@@ -31,6 +31,9 @@ ABSL_FLAG(bool, facing_vote_check, true,
           "turn an estimated facing round where the keypoint detector's votes are clearly "
           "sharper from behind and the facing network finds that plausible (extra detector "
           "passes for those meshes only)");
+ABSL_FLAG(bool, skeleton_twist, true,
+          "take the twist of hips, shoulders and the chest from the skeleton where a bent knee "
+          "or elbow, or the collars, show it (instead of from the twist network alone)");
 ABSL_FLAG(int, cache_entries, 64, "source analyses kept for repeated sources (0 = off)");
 ABSL_FLAG(std::string, metrics_address, "", "host:port for Prometheus /metrics ('' = off)");
 ABSL_FLAG(double, drain_seconds, 10.0, "on SIGTERM, how long in-flight calls may finish");
@@ -70,6 +73,7 @@ int Run() {
   o.mirror_keypoints = absl::GetFlag(FLAGS_mirror_keypoints);
   o.joint_placement_rounds = absl::GetFlag(FLAGS_joint_placement_rounds);
   o.facing_vote_check = absl::GetFlag(FLAGS_facing_vote_check);
+  o.skeleton_twist = absl::GetFlag(FLAGS_skeleton_twist);
   o.analysis_cache_entries = static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_cache_entries)));
   o.metrics_address = absl::GetFlag(FLAGS_metrics_address);
   o.log_requests = absl::GetFlag(FLAGS_log_requests);

@@ -66,6 +66,7 @@ if(POSETRANSFER_WITH_TORCH)
       pipeline/kinematics/inverse_kinematics_test.cc
       pipeline/kinematics/linear_blend_skinning_test.cc
       pipeline/kinematics/rotation_test.cc
+      pipeline/kinematics/twist_references_test.cc
     LIBS posetransfer_kinematics posetransfer_testing_torch)
   posetransfer_add_test(synth_test LABEL torch
     SOURCES

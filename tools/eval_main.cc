@@ -61,6 +61,10 @@ ABSL_FLAG(int32_t, joint_placement_rounds, -1,
 ABSL_FLAG(bool, facing_vote_check, true,
           "With --model: turn an estimated facing round where the detector's votes say so "
           "(RunnerOptions::facing_vote_check; --nofacing_vote_check: never).");
+ABSL_FLAG(bool, skeleton_twist, true,
+          "With --model: the twist of hips, shoulders and the chest from the skeleton where "
+          "it shows it (RunnerOptions::skeleton_twist; --noskeleton_twist: the twist network "
+          "alone).");
 ABSL_FLAG(int32_t, fit_steps, 0,
           "With --method model: steps of the surface fit of each target's keypoints "
           "(TransferOptions::fit_steps; 0: none).");
@@ -102,7 +106,8 @@ absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
       absl::GetFlag(FLAGS_model),
       {.mirror_keypoints = absl::GetFlag(FLAGS_mirror_keypoints),
        .joint_placement_rounds = absl::GetFlag(FLAGS_joint_placement_rounds),
-       .facing_vote_check = absl::GetFlag(FLAGS_facing_vote_check)});
+       .facing_vote_check = absl::GetFlag(FLAGS_facing_vote_check),
+       .skeleton_twist = absl::GetFlag(FLAGS_skeleton_twist)});
 }
 
 // Which meshes' labelled keypoints the model is given (--labelled_keypoints).

@@ -159,7 +159,8 @@ absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net,
     if (options.fit_steps > 0) {
       fitted.keypoints =
           FitTargetKeypoints(net->tree(), source.analysis, source.weights, target.analysis,
-                             options.keep_source_orientation, FitOptions(options));
+                             {options.keep_source_orientation, net->twist_references()},
+                             FitOptions(options));
     }
     const TransferResult r = TransferPose(net, source.analysis, fitted, source.weights,
                                           options.keep_source_orientation);
@@ -230,6 +231,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   PT_ASSIGN_OR_RETURN(state->model, LoadModelVersion(directory));
   state->model.net->set_mirror_keypoints(options.mirror_keypoints);
   state->model.net->set_facing_vote_check(options.facing_vote_check);
+  state->model.net->set_skeleton_twist(options.skeleton_twist);
   if (options.joint_placement_rounds >= 0) {
     state->model.net->set_joint_placement_rounds(options.joint_placement_rounds);
   }

@@ -42,6 +42,11 @@ struct RunnerOptions {
   /// front/back check keep its answer). Four extra detector readings, for the meshes whose
   /// opposite facing holds at least kFacingOppositeRatio of the estimate's probability only.
   bool facing_vote_check = true;
+  /// The twist of a joint above a hinge (hips above knees, shoulders above elbows) or
+  /// between two side joints (the chest between its collars) comes from the skeleton
+  /// where it shows it clearly (a bend of over about 24 degrees), not from the twist
+  /// network alone (PoseTransferNetImpl::set_skeleton_twist, TwistReferences).
+  bool skeleton_twist = true;
 };
 
 /// InvalidArgument for options a runner cannot take (joint_placement_rounds out of range),

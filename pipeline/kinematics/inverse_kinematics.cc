@@ -6,6 +6,7 @@
 
 #include "pipeline/kinematics/rotation.h"
 #include "pipeline/kinematics/tree_levels.h"
+#include "pipeline/kinematics/twist_references.h"
 
 namespace posetransfer::pipeline {
 
@@ -19,6 +20,10 @@ JointRotations InverseKinematics(const KinematicTree& tree, const at::Tensor& so
   TORCH_CHECK(target_joints.sizes() == source_joints.sizes(),
               "target joints must match the source joints ", source_joints.sizes(), ", got ",
               target_joints.sizes());
+  const at::Tensor& references = options.twist_references;
+  TORCH_CHECK(!references.defined() || (references.dim() == 2 && references.size(0) == k &&
+                                        references.size(1) == 2),
+              "twist references must be (", k, ", 2), got ", references.sizes());
   TORCH_CHECK(!twist.defined() || (twist.dim() == 3 && twist.size(0) == source_joints.size(0) &&
                                    twist.size(1) == k && twist.size(2) == 2),
               "twist must be (B, ", k, ", 2), got ", twist.sizes());
@@ -46,9 +51,25 @@ JointRotations InverseKinematics(const KinematicTree& tree, const at::Tensor& so
     // Leaves have no bone of their own to align: their swing is the identity.
     const at::Tensor aligned = at::where(level.is_leaf.view({1, -1, 1}), s, b);
     at::Tensor L = SwingRotation(s, aligned);
-    if (twist.defined()) {
-      L = at::matmul(L, TwistRotation(s, twist.index_select(1, level.joint_index)));
+    at::Tensor level_twist =
+        twist.defined() ? twist.index_select(1, level.joint_index) : at::Tensor();
+    if (references.defined()) {
+      const at::Tensor ends = references.index_select(0, level.joint_index);  // (n, 2)
+      const at::Tensor has = ends.select(1, 0) >= 0;
+      if (has.any().item<bool>()) {
+        const at::Tensor from = ends.select(1, 0).clamp_min(0), to = ends.select(1, 1).clamp_min(0);
+        const auto vector = [&](const at::Tensor& joints) {
+          return joints.index_select(1, to) - joints.index_select(1, from);
+        };
+        // The target's reference where the twist acts: before this joint's swing.
+        const at::Tensor target_ref =
+            at::matmul(at::matmul(L.transpose(-1, -2), parent_global.transpose(-1, -2)),
+                       vector(target).unsqueeze(-1))
+                .squeeze(-1);
+        level_twist = ReferenceTwist(s, vector(source_joints), target_ref, has, level_twist);
+      }
     }
+    if (level_twist.defined()) L = at::matmul(L, TwistRotation(s, level_twist));
     const at::Tensor G = at::matmul(parent_global, L);
     for (size_t i = 0; i < level.joints.size(); ++i) {
       local[level.joints[i]] = L.select(1, static_cast<int64_t>(i));

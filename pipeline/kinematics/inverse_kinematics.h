@@ -16,6 +16,10 @@ struct InverseKinematicsOptions {
   /// When true the result keeps the source's root orientation: the target is first
   /// rotated so its root frame matches the source's, and the root rotation is I.
   bool keep_source_orientation = false;
+  /// TwistReferences (K, 2) or undefined: where joint j has a reference, its twist comes
+  /// from it (ReferenceTwist, blended with `twist` as the reference's angle to the bone
+  /// says) instead of from `twist` alone.
+  at::Tensor twist_references;
 };
 
 /// Per-joint rotations taking the source skeleton into the target's pose.

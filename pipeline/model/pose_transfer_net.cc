@@ -9,6 +9,7 @@
 
 #include "pipeline/geometry/kd_tree.h"
 #include "pipeline/geometry/mesh.h"
+#include "pipeline/kinematics/twist_references.h"
 
 namespace posetransfer::pipeline {
 namespace {
@@ -193,7 +194,8 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
     : torch::nn::Module("PoseTransferNet"),
       tree_(tree),
       options_(options),
-      mirror_(MirrorJoints(tree)) {
+      mirror_(MirrorJoints(tree)),
+      twist_references_(TwistReferences(tree)) {
   const int64_t k = tree.num_joints();
   const int64_t l = options.local_width, g = options.global_width, h = options.hidden_width;
   facing_edges_ = register_module("facing_edges", Mlp({6, l, l}));

@@ -203,6 +203,18 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// before sharing the module.
   void set_facing_vote_check(bool on) { facing_vote_check_ = on; }
 
+  /// Whether transfers outside training take the twist of a joint above a hinge (hips,
+  /// shoulders) or between two side joints (the chest) from the skeleton where it shows
+  /// it (pipeline/kinematics/twist_references.h; on by default). Not part of the
+  /// checkpoint. Set before sharing the module.
+  void set_skeleton_twist(bool on) { skeleton_twist_ = on; }
+  /// InverseKinematicsOptions::twist_references for a transfer now: TwistReferences of
+  /// the tree where set_skeleton_twist is on and the module is not training, else
+  /// undefined.
+  at::Tensor twist_references() const {
+    return skeleton_twist_ && !is_training() ? twist_references_ : at::Tensor();
+  }
+
   const KinematicTree& tree() const { return tree_; }
   const PoseTransferNetOptions& options() const { return options_; }
 
@@ -234,6 +246,8 @@ class PoseTransferNetImpl : public torch::nn::Module {
   bool mirror_keypoints_ = false;
   int joint_placement_rounds_ = kDefaultJointPlacementRounds;
   bool facing_vote_check_ = true;
+  bool skeleton_twist_ = true;
+  const at::Tensor twist_references_;  // TwistReferences(tree_)
 
   torch::nn::Sequential facing_edges_{nullptr}, facing_encoder_{nullptr}, facing_head_{nullptr};
   torch::nn::Sequential keypoint_edges_{nullptr}, keypoint_encoder_{nullptr},

@@ -48,7 +48,8 @@ absl::Status SurfaceFitOptions::Validate() const {
 
 at::Tensor FitTargetKeypoints(const KinematicTree& tree, const MeshAnalysis& source,
                               const at::Tensor& source_weights, const MeshAnalysis& target,
-                              bool keep_source_orientation, const SurfaceFitOptions& options) {
+                              const InverseKinematicsOptions& ik_options,
+                              const SurfaceFitOptions& options) {
   const at::Tensor detected = target.keypoints.detach();
   if (options.steps <= 0) return detected;
   at::AutoGradMode grad(true);
@@ -75,7 +76,7 @@ at::Tensor FitTargetKeypoints(const KinematicTree& tree, const MeshAnalysis& sou
   for (int step = 0; step < options.steps; ++step) {
     adam.zero_grad();
     const JointRotations ik =
-        InverseKinematics(tree, ks, keypoints, twist, {keep_source_orientation});
+        InverseKinematics(tree, ks, keypoints, twist, ik_options);
     const at::Tensor joints = ForwardKinematics(tree, ks, ik.global);
     const at::Tensor posed = LinearBlendSkinning(V, W, BoneTransforms(ks, ik.global, joints));
     const at::Tensor x = (posed - joints.narrow(1, 0, 1)) * scale + shift;

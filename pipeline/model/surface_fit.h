@@ -8,6 +8,7 @@
 #include <ATen/core/Tensor.h>
 
 #include "absl/status/status.h"
+#include "pipeline/kinematics/inverse_kinematics.h"
 #include "pipeline/model/pose_transfer_net.h"
 
 namespace posetransfer::pipeline {
@@ -37,12 +38,13 @@ inline constexpr int kMaxSurfaceFitSteps = 200;
 /// `source_weights` (1, N, K)) and `target.points` (1, M, 3), with the root joints on
 /// each other and the posed source scaled by the ratio of the two skeletons' summed bone
 /// lengths, plus options.keypoint_weight x their mean squared distance from the detected
-/// keypoints. The posed source may also shift as a whole. `keep_source_orientation` as
-/// in InverseKinematicsOptions. Needs no gradient mode (it turns gradients on itself);
+/// keypoints. The posed source may also shift as a whole. The IK runs with `ik_options`
+/// (e.g. {keep_source_orientation, net->twist_references()}). Needs no gradient mode (it turns gradients on itself);
 /// returns a tensor without a graph. Throws c10::Error on bad shapes.
 at::Tensor FitTargetKeypoints(const KinematicTree& tree, const MeshAnalysis& source,
                               const at::Tensor& source_weights, const MeshAnalysis& target,
-                              bool keep_source_orientation, const SurfaceFitOptions& options);
+                              const InverseKinematicsOptions& ik_options,
+                              const SurfaceFitOptions& options);
 
 }  // namespace posetransfer::pipeline
 

@@ -17,7 +17,8 @@ TransferResult TransferPose(PoseTransferNet& net, const MeshAnalysis& source,
   r.weights = source_weights.defined() ? source_weights : net->Skin(source);
   const JointRotations ik =
       InverseKinematics(tree, source.keypoints, target.keypoints,
-                        RelativeTwist(source.twist, target.twist), {keep_source_orientation});
+                        RelativeTwist(source.twist, target.twist),
+                        {keep_source_orientation, net->twist_references()});
   r.local_rotations = ik.local;
   r.global_rotations = ik.global;
   r.joints = ForwardKinematics(tree, source.keypoints, ik.global);

@@ -23,6 +23,7 @@
 #include "pipeline/kinematics/inverse_kinematics.h"
 #include "pipeline/kinematics/linear_blend_skinning.h"
 #include "pipeline/kinematics/tensor_convert.h"
+#include "pipeline/kinematics/twist_references.h"
 #include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/geometry/pose_metrics.h"
 #include "pipeline/inference/transfer_with_network.h"
@@ -812,6 +813,41 @@ TEST(PoseTransferRunner, QuadrupedModelRefusesTheSurfaceFit) {
   std::filesystem::remove_all(root);
 }
 
+// The skeleton's twist references reach the IK of transfers outside training only, and a
+// runner can turn them off: with them off the hips', shoulders' and chest's twist is the
+// twist network's alone, and the result differs.
+TEST(PoseTransferRunner, SkeletonTwistIsASettingOutsideTraining) {
+  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+  net->eval();
+  ASSERT_TRUE(net->twist_references().defined());
+  EXPECT_TRUE(net->twist_references().equal(TwistReferences(Humanoid24Tree())));
+  net->train();
+  EXPECT_FALSE(net->twist_references().defined());
+  net->eval();
+  net->set_skeleton_twist(false);
+  EXPECT_FALSE(net->twist_references().defined());
+  net->set_skeleton_twist(true);
+
+  const std::string root = TempDir("skeleton_twist");
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v, PublishModelVersion(root, "h", net, "{}", "{}"));
+  PT_ASSERT_OK_AND_ASSIGN(const std::unique_ptr<PoseTransferRunner> with,
+                          PoseTransferRunner::Load(v.directory, {.threads = 1}));
+  PT_ASSERT_OK_AND_ASSIGN(
+      const std::unique_ptr<PoseTransferRunner> without,
+      PoseTransferRunner::Load(v.directory, {.threads = 1, .skeleton_twist = false}));
+  const synth::Character a = synth::BuildCharacter(Humanoid24Tree(), "a", 1);
+  const synth::Character b = synth::BuildCharacter(Humanoid24Tree(), "b", 2);
+  std::mt19937_64 rng(5);
+  Mesh posed = b.train.mesh;
+  posed.V = synth::PoseRestMesh(Humanoid24Tree(), b.rest_joints, b.train.mesh.V, b.train.weights,
+                                synth::SamplePose(Humanoid24Tree(), rng))
+                .V;
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r1, with->Transfer(a.train.mesh, posed, {}));
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r0, without->Transfer(a.train.mesh, posed, {}));
+  EXPECT_GT((r1.V - r0.V).cwiseAbs().maxCoeff(), 1e-4f);
+  std::filesystem::remove_all(root);
+}
+
 // Joints a client knows (its rig's) replace the detected ones: the analysis returns them,
 // and a mesh transferred onto itself, both given the same joints, keeps them (identity
 // rotations). Anything but K finite rows is refused.
@@ -866,10 +902,10 @@ TEST(SurfaceFit, BringsTheResultCloserToTheTargetsSurface) {
     return PointwiseMeshDistance(TensorToMatrix(posed).cast<float>(), truth.V).value();
   };
   SurfaceFitOptions options;
-  EXPECT_TRUE(FitTargetKeypoints(tree, source, weights, target, false, options)
+  EXPECT_TRUE(FitTargetKeypoints(tree, source, weights, target, {}, options)
                   .equal(target.keypoints));
   options.steps = 60;
-  const at::Tensor fitted = FitTargetKeypoints(tree, source, weights, target, false, options);
+  const at::Tensor fitted = FitTargetKeypoints(tree, source, weights, target, {}, options);
   ASSERT_EQ(fitted.sizes(), target.keypoints.sizes());
   EXPECT_FALSE(fitted.requires_grad());
   const double before = error(target.keypoints), after = error(fitted), floor = error(exact);
