@@ -33,9 +33,11 @@ at::Tensor TwistReferences(const KinematicTree& tree);
 /// The twist (B, n, 2) (cos, sin) about the bones `bone` (B, n, 3) that the IK applies
 /// before the swing: the rotation about `bone` taking the source reference `source_ref`
 /// (B, n, 3) to `target_ref` (B, n, 3), the target's reference in the frame the swing
-/// maps from (swing^T parent_global^T t_ref), both seen along the bone; blended with
-/// `given` (B, n, 2, undefined = no twist) by the weight kTwistReference*Sine give, and
-/// `given` alone where `has_reference` (n,) bool is false.
+/// maps from (swing^T parent_global^T t_ref), both seen along the bone. It is blended
+/// with `given` (B, n, 2; undefined = no twist) by a weight from the sine of the smaller
+/// of the two references' angles to the bone (0 up to kTwistReferenceMinSine, 1 from
+/// kTwistReferenceFullSine, linear between); where `has_reference` (n,) bool is false,
+/// `given` alone. Unnormalised (TwistRotation normalises).
 at::Tensor ReferenceTwist(const at::Tensor& bone, const at::Tensor& source_ref,
                           const at::Tensor& target_ref, const at::Tensor& has_reference,
                           const at::Tensor& given);
