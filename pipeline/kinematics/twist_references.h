@@ -23,11 +23,12 @@ inline constexpr double kTwistReferenceMinSine = 0.4;   // 23.6 degrees
 inline constexpr double kTwistReferenceFullSine = 0.8;  // 53.1 degrees
 
 /// (K, 2) int64: row j holds the joints (a, b) whose vector a -> b fixes j's twist, or
-/// (-1, -1). The root has none (the IK fits it to all its bones). A joint whose primary child is a hinge (a name ending in "_knee" or
-/// "_elbow", which bends in a plane fixed in its parent's frame) takes that child's bone
-/// (hip: knee -> ankle); a joint with exactly two children besides its primary one (a
-/// chest with its collars or front shoulders) takes the vector from the second to the
-/// first. Undefined when no joint of `tree` has one.
+/// (-1, -1). The root has none (the IK fits it to all its bones). A joint whose primary
+/// child is a hinge (a name ending in "_knee" or "_elbow", which bends in a plane fixed in
+/// its parent's frame) takes that child's bone (hip: knee -> ankle); a joint with exactly
+/// two children besides its primary one (a chest with its collars or front shoulders)
+/// takes the vector from the second to the first. Undefined when no joint of `tree` has
+/// one.
 at::Tensor TwistReferences(const KinematicTree& tree);
 
 /// The twist (B, n, 2) (cos, sin) about the bones `bone` (B, n, 3) that the IK applies

@@ -39,8 +39,9 @@ inline constexpr int kMaxSurfaceFitSteps = 200;
 /// each other and the posed source scaled by the ratio of the two skeletons' summed bone
 /// lengths, plus options.keypoint_weight x their mean squared distance from the detected
 /// keypoints. The posed source may also shift as a whole. The IK runs with `ik_options`
-/// (e.g. {keep_source_orientation, net->twist_references()}). Needs no gradient mode (it turns gradients on itself);
-/// returns a tensor without a graph. Throws c10::Error on bad shapes.
+/// (e.g. {keep_source_orientation, net->twist_references()}). Needs no gradient mode (it
+/// turns gradients on itself); returns a tensor without a graph. Throws c10::Error on bad
+/// shapes.
 at::Tensor FitTargetKeypoints(const KinematicTree& tree, const MeshAnalysis& source,
                               const at::Tensor& source_weights, const MeshAnalysis& target,
                               const InverseKinematicsOptions& ik_options,

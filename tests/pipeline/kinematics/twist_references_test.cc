@@ -154,9 +154,9 @@ TEST(TwistReferences, BlendsTowardsTheGivenTwistAsTheBendVanishes) {
   const double half = twist_at(0.5 * (kTwistReferenceMinSine + kTwistReferenceFullSine));
   EXPECT_NEAR(half, M_PI / 4, 1e-9);  // equal weights of 0 and a quarter turn
   // No reference: the given twist, whatever the vectors say.
-  const at::Tensor none = ReferenceTwist(bone, at::tensor({1.0, 0.0, 0.0}, at::kDouble).view({1, 1, 3}),
-                                         at::tensor({0.0, 0.0, -1.0}, at::kDouble).view({1, 1, 3}),
-                                         at::zeros({1}, at::kBool), given);
+  const at::Tensor x = at::tensor({1.0, 0.0, 0.0}, at::kDouble).view({1, 1, 3});
+  const at::Tensor minus_z = at::tensor({0.0, 0.0, -1.0}, at::kDouble).view({1, 1, 3});
+  const at::Tensor none = ReferenceTwist(bone, x, minus_z, at::zeros({1}, at::kBool), given);
   EXPECT_LT(MaxAbs(none - given), 1e-12);
 }
 
