@@ -53,6 +53,10 @@ int RunAnalyze(const CliOptions& o, const std::vector<std::string>& args) {
               o.out.c_str(), static_cast<long long>(mesh->mesh.num_vertices()), rig->joint_names.size(),
               response.model().name().c_str(), static_cast<long long>(response.model().version()),
               response.timings().total_ms());
+  std::fflush(stdout);
+  if (const std::string w = FacingWarning(response.facing(), args[0]); !w.empty()) {
+    std::fprintf(stderr, "%s\n", w.c_str());
+  }
   return kOk;
 }
 

@@ -1,11 +1,14 @@
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
 #include <system_error>
+#include <vector>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "client/bvh_writer.h"
 #include "client/commands.h"
 #include "client/input_mesh.h"
@@ -95,6 +98,8 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
   const int total = static_cast<int>(poses->size());
   const int digits = std::max<int>(4, static_cast<int>(std::to_string(total - 1).size()));
   std::string model;
+  std::string source_warning;      // FacingWarning of the source (frame 0)
+  std::vector<int> unsure_poses;   // poses whose FacingWarning is not empty
   ProgressBar bar(total, stderr);
   bar.Update(0);
   for (int start = 0; start < total; start += o.batch) {
@@ -140,6 +145,10 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
         if (absl::Status s = bvh.Add(frame); !s.ok()) return Fail(kRefused, absl::StrCat("BVH: ", s.message()));
       }
       model = absl::StrCat(frame.model().name(), "/", frame.model().version());
+      if (frame.has_source_facing() && source_warning.empty()) {
+        source_warning = FacingWarning(frame.source_facing(), "the source");
+      }
+      if (!FacingWarning(frame.target_facing(), "").empty()) unsure_poses.push_back(index);
       bar.Update(start + ++received);
     }
     if (const grpc::Status s = stream->Finish(); !s.ok()) {
@@ -158,6 +167,16 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
   }
   std::printf("%s: %d frames of %s (model %s)%s\n", o.out.c_str(), total, args[0].c_str(), model.c_str(),
               o.bvh.empty() ? "" : absl::StrCat(", joint rotations in ", o.bvh).c_str());
+  std::fflush(stdout);
+  if (!source_warning.empty()) std::fprintf(stderr, "%s\n", source_warning.c_str());
+  if (!unsure_poses.empty()) {
+    std::sort(unsure_poses.begin(), unsure_poses.end());
+    std::fprintf(stderr,
+                 "warning: %zu of %d poses may face the other way (the model's facing estimate is "
+                 "unsure: frames %s); if those frames are posed from behind, give the axis the "
+                 "characters face with --forward\n",
+                 unsure_poses.size(), total, absl::StrJoin(unsure_poses, ", ").c_str());
+  }
   return kOk;
 }
 

@@ -1,6 +1,7 @@
 #include "client/response_conversion.h"
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 
 namespace posetransfer::client {
 
@@ -63,6 +64,19 @@ absl::StatusOr<pipeline::GltfRig> RigFromResponse(const v1::Keypoints& keypoints
   absl::StatusOr<pipeline::AttributeValues> W = DenseWeights(weights);
   if (!W.ok()) return W.status();
   return RigFromResponse(keypoints, *W);
+}
+
+std::string FacingWarning(const v1::Facing& facing, const std::string& what) {
+  if (facing.origin() != v1::Facing::ORIGIN_ESTIMATED || facing.forward_size() != 3 ||
+      facing.opposite_probability() <= kUncertainFacingShare * facing.probability()) {
+    return "";
+  }
+  return absl::StrFormat(
+      "warning: %s may face the other way: the model took its front to be (%.2f, %.2f, %.2f) "
+      "at probability %.2f, the opposite at %.2f; if the result is posed from behind, give "
+      "the axis the characters face with --forward",
+      what, facing.forward(0), facing.forward(1), facing.forward(2), facing.probability(),
+      facing.opposite_probability());
 }
 
 }  // namespace posetransfer::client

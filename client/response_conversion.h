@@ -2,6 +2,7 @@
 #ifndef POSETRANSFER_CLIENT_RESPONSE_CONVERSION_H_
 #define POSETRANSFER_CLIENT_RESPONSE_CONVERSION_H_
 
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -31,6 +32,15 @@ absl::StatusOr<pipeline::GltfRig> RigFromResponse(const v1::Keypoints& keypoints
 /// The same from the weights message.
 absl::StatusOr<pipeline::GltfRig> RigFromResponse(const v1::Keypoints& keypoints,
                                                   const v1::SkinningWeights& weights);
+
+/// Share of an estimated facing's probability its opposite must hold for FacingWarning.
+inline constexpr double kUncertainFacingShare = 0.1;
+
+/// A one-line warning (no newline) for an estimated facing whose opposite direction holds
+/// over kUncertainFacingShare of its probability (one that may be a half turn off, or one
+/// the detector's votes turned round), naming the mesh as `what` ("the target"); empty
+/// for a given facing or a sure one.
+std::string FacingWarning(const v1::Facing& facing, const std::string& what);
 
 }  // namespace posetransfer::client
 

@@ -1,5 +1,7 @@
 #include <cstdio>
 #include <optional>
+#include <string>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "client/commands.h"
@@ -86,6 +88,13 @@ int RunTransfer(const CliOptions& o, const std::vector<std::string>& args) {
               o.out.c_str(), static_cast<long long>(deformed->mesh.num_vertices()), args[1].c_str(),
               response.model().name().c_str(), static_cast<long long>(response.model().version()),
               response.timings().total_ms());
+  std::fflush(stdout);
+  for (const auto& [facing, what] : {std::pair{&response.source_facing(), "the source"},
+                                     {&response.target_facing(), "the target"}}) {
+    if (const std::string w = FacingWarning(*facing, what); !w.empty()) {
+      std::fprintf(stderr, "%s\n", w.c_str());
+    }
+  }
   return kOk;
 }
 

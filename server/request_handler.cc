@@ -69,6 +69,16 @@ void FillRotations(const pipeline::RunnerResult& r, const std::vector<std::strin
   }
 }
 
+void FillFacing(const pipeline::FacingReport& facing, v1::Facing& out) {
+  // The service takes no keypoints, so no facing comes from them; counted as given.
+  out.set_origin(facing.origin == pipeline::FacingReport::Origin::kEstimated
+                     ? v1::Facing::ORIGIN_ESTIMATED
+                     : v1::Facing::ORIGIN_GIVEN);
+  for (int c = 0; c < 3; ++c) out.add_forward(static_cast<float>(facing.forward(c)));
+  out.set_probability(static_cast<float>(facing.probability));
+  out.set_opposite_probability(static_cast<float>(facing.opposite));
+}
+
 void FillModel(const ServableHandle& h, v1::ModelVersionId& out) {
   out.set_name(h.name);
   out.set_version(h.version);
@@ -197,6 +207,8 @@ absl::Status RequestHandler::Transfer(const v1::TransferRequest& request,
   timings.set_transfer_ms(MillisSince(transfer_start));
   const absl::Time encode_start = absl::Now();
   PT_RETURN_IF_ERROR(FillTransfer(source.mesh, r, serving, /*with_source=*/true, response));
+  FillFacing(s->facing, *response.mutable_source_facing());
+  FillFacing(t->facing, *response.mutable_target_facing());
   timings.set_encode_ms(MillisSince(encode_start));
   timings.set_total_ms(MillisSince(start));
   return absl::OkStatus();
@@ -244,6 +256,8 @@ absl::Status RequestHandler::TransferMotion(
     const absl::Time encode_start = absl::Now();
     frame.set_index(i);
     PT_RETURN_IF_ERROR(FillTransfer(source.mesh, r, serving, /*with_source=*/i == 0, frame));
+    if (i == 0) FillFacing(s->facing, *frame.mutable_source_facing());
+    FillFacing(t->facing, *frame.mutable_target_facing());
     timings.set_encode_ms(MillisSince(encode_start));
     timings.set_total_ms(MillisSince(i == 0 ? start : frame_start));
     if (!emit(frame)) return absl::CancelledError("the client stopped reading the motion");
@@ -268,6 +282,7 @@ absl::Status RequestHandler::Analyze(const v1::AnalyzeRequest& request,
                                                 metrics_, AnalysisRole::kSource, timings));
   FillKeypoints(a->keypoints, *model.runner, *response.mutable_keypoints());
   FillWeights(a->weights, names, format, *response.mutable_weights());
+  FillFacing(a->facing, *response.mutable_facing());
   FillModel(model, *response.mutable_model());
   timings.set_total_ms(MillisSince(start));
   return absl::OkStatus();

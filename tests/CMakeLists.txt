@@ -127,7 +127,8 @@ if(POSETRANSFER_WITH_TORCH)
     FIXTURES_REQUIRED node_packages)
   posetransfer_add_test(model_test LABEL torch
     SOURCES pipeline/model/model_test.cc pipeline/model/joint_placement_test.cc
-            pipeline/model/facing_vote_test.cc testing/unseen_characters.cc
+            pipeline/model/facing_vote_test.cc pipeline/model/facing_report_test.cc
+            testing/unseen_characters.cc
     LIBS posetransfer_train posetransfer_model posetransfer_inference posetransfer_synth
          posetransfer_eval posetransfer_codec)
   target_compile_definitions(model_test PRIVATE

@@ -71,6 +71,24 @@ SurfaceFitOptions FitOptions(const TransferOptions& options) {
   return fit;
 }
 
+// The facing `m` was analysed with, in the mesh's frame (rows p_canonical = R p: a
+// direction d is R^T d_canonical), and where it came from.
+FacingReport ReportFacing(const MeshAnalysis& m, const CanonicalFrame& frame, bool given) {
+  FacingReport report;
+  const double c = m.facing[0][0].item<double>(), s = m.facing[0][1].item<double>();
+  // R_y(yaw) (0, 0, 1) = (sin, 0, cos).
+  report.forward = (frame.rotation.transpose() * Eigen::Vector3d(s, 0.0, c)).normalized();
+  if (given) {
+    report.origin = FacingReport::Origin::kGiven;
+  } else if (!m.facing_logits.defined()) {
+    report.origin = FacingReport::Origin::kFromKeypoints;
+  } else {
+    report.probability = FacingProbabilityNear(m.facing_logits, m.facing).item<double>();
+    report.opposite = FacingProbabilityNear(m.facing_logits, -m.facing).item<double>();
+  }
+  return report;
+}
+
 }  // namespace
 
 absl::Status ValidateTransferOptions(const TransferOptions& options, const std::string& tree) {
@@ -138,6 +156,7 @@ absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Me
     if (!out.keypoints.allFinite() || !out.weights.allFinite()) {
       return absl::InternalError("the model produced non-finite keypoints or weights");
     }
+    out.facing = ReportFacing(m, frame, yaw.has_value());
     out.analysis = std::make_shared<const MeshAnalysisHandle>(std::move(m), std::move(weights),
                                                                std::move(frame));
     return out;

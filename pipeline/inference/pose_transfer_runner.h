@@ -80,11 +80,32 @@ enum class AnalysisRole {
 /// (a motion, or a cache of repeated sources) from several threads.
 class MeshAnalysisHandle;
 
+/// Which way an analysed character faces, and how sure the model is of it. A facing a
+/// half turn off is the costliest error a transfer makes (the result is posed from behind),
+/// and a client that knows the mesh's forward axis avoids it (MeshOrientation::forward).
+struct FacingReport {
+  enum class Origin {
+    kGiven,          // MeshOrientation::forward
+    kFromKeypoints,  // the given keypoints' hips (or spine, for quadrupeds)
+    kEstimated,      // the facing network, and the vote check where it ran
+  };
+  Origin origin = Origin::kEstimated;
+  /// Unit vector in the mesh's own frame, perpendicular to its up axis: where the
+  /// character's front points.
+  Eigen::Vector3d forward = Eigen::Vector3d::UnitZ();
+  /// For kEstimated: the facing network's probability within one yaw bin (22.5 degrees)
+  /// of `forward`'s bin, and of the opposite bin. `opposite` above `probability` means the
+  /// vote check turned the network's estimate round. 1 and 0 otherwise.
+  double probability = 1.0;
+  double opposite = 0.0;
+};
+
 struct AnalysisResult {
   std::shared_ptr<const MeshAnalysisHandle> analysis;
   Keypoints keypoints;      // K by 3, the mesh's own frame and units
   AttributeValues weights;  // #V by K, rows sum to 1, column k = bone of joint k (0 by 0
                             // for AnalysisRole::kTarget)
+  FacingReport facing;
 };
 
 struct RunnerResult {

@@ -309,6 +309,11 @@ std::pair<at::Tensor, at::Tensor> NearBestAndOpposite(const at::Tensor& log_p) {
 
 }  // namespace
 
+at::Tensor FacingProbabilityNear(const at::Tensor& facing_scores, const at::Tensor& cos_sin) {
+  const at::Tensor bin = FacingBin(cos_sin).unsqueeze(-1);  // (B, 1)
+  return at::softmax(facing_scores, -1).gather(1, BinAndNeighbours(bin)).sum(1);
+}
+
 at::Tensor FacingIsAmbiguous(const at::Tensor& log_p) {
   const auto [at_best, opposite] = NearBestAndOpposite(log_p);
   return (opposite > kFacingOppositeRatio * at_best) | (at_best < kFacingMinConfidence);

@@ -278,6 +278,10 @@ at::Tensor FacingIsAmbiguous(const at::Tensor& log_p);
 /// FacingVoteGain (B,) at the estimate (kFacingVoteWeight, kFacingOppositeRatio).
 at::Tensor TurnByVotes(const at::Tensor& facing_log_p, const at::Tensor& gain);
 
+/// The probability (B,) that facing scores (B, kFacingBins) (logits or log-probabilities)
+/// give within one bin of the bin holding each (cos, sin) facing (B, 2).
+at::Tensor FacingProbabilityNear(const at::Tensor& facing_scores, const at::Tensor& cos_sin);
+
 /// log(P(opposite) / P(best)) (B,) of facing log-probabilities (B, kFacingBins): the
 /// probability within one bin of the bin opposite the best against that within one bin
 /// of the best.

@@ -45,5 +45,33 @@ TEST(RigFromResponse, NeedsMatchingSkeletonAndWeights) {
   EXPECT_THAT(RigFromResponse(k, w).status(), testing::StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
+v1::Facing MakeFacing(v1::Facing::Origin origin, float probability, float opposite) {
+  v1::Facing f;
+  f.set_origin(origin);
+  for (float c : {1.0f, 0.0f, 0.0f}) f.add_forward(c);
+  f.set_probability(probability);
+  f.set_opposite_probability(opposite);
+  return f;
+}
+
+TEST(FacingWarning, OnlyAnEstimateWhoseOppositeIsPlausibleWarns) {
+  // A given axis, a sure estimate, and one whose opposite holds under a tenth: no warning.
+  EXPECT_EQ(FacingWarning(MakeFacing(v1::Facing::ORIGIN_GIVEN, 1.0f, 0.0f), "the target"), "");
+  EXPECT_EQ(FacingWarning(MakeFacing(v1::Facing::ORIGIN_ESTIMATED, 0.95f, 0.01f), "the target"), "");
+  EXPECT_EQ(FacingWarning(MakeFacing(v1::Facing::ORIGIN_ESTIMATED, 0.5f, 0.045f), "the target"), "");
+  // An estimate a half turn may be off names the mesh, the numbers and the way out; so
+  // does one the votes turned round (its opposite the likelier for the facing network).
+  const std::string w =
+      FacingWarning(MakeFacing(v1::Facing::ORIGIN_ESTIMATED, 0.78f, 0.18f), "the target");
+  EXPECT_THAT(w, ::testing::HasSubstr("the target may face the other way"));
+  EXPECT_THAT(w, ::testing::HasSubstr("(1.00, 0.00, 0.00) at probability 0.78, the opposite at 0.18"));
+  EXPECT_THAT(w, ::testing::HasSubstr("--forward"));
+  EXPECT_NE(FacingWarning(MakeFacing(v1::Facing::ORIGIN_ESTIMATED, 0.03f, 0.9f), "a.obj"), "");
+  // A malformed answer (no vector) is not worth a warning.
+  v1::Facing empty = MakeFacing(v1::Facing::ORIGIN_ESTIMATED, 0.5f, 0.5f);
+  empty.clear_forward();
+  EXPECT_EQ(FacingWarning(empty, "the target"), "");
+}
+
 }  // namespace
 }  // namespace posetransfer::client

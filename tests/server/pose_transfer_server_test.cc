@@ -170,6 +170,16 @@ TEST_F(ServerTest, TransferKeepsSourceVertexOrderAndFaces) {
   EXPECT_EQ(response.result_keypoints().positions_size(), 24 * 3);
   EXPECT_EQ(response.rotations().local_size(), 24 * 9);
   EXPECT_GT(response.timings().total_ms(), 0);
+  // Both facings were estimated: unit vectors on the floor (+Y up), with the facing
+  // network's probabilities.
+  for (const v1::Facing* f : {&response.source_facing(), &response.target_facing()}) {
+    EXPECT_EQ(f->origin(), v1::Facing::ORIGIN_ESTIMATED);
+    ASSERT_EQ(f->forward_size(), 3);
+    EXPECT_NEAR(Eigen::Vector3f(f->forward().data()).norm(), 1.0f, 1e-5f);
+    EXPECT_NEAR(f->forward(1), 0.0f, 1e-5f);
+    EXPECT_GT(f->probability(), 0.0f);
+    EXPECT_LE(f->probability() + f->opposite_probability(), 1.0f + 1e-5f);
+  }
 }
 
 // What a BVH exporter relies on: G_p turns each source bone p -> j into the result's bone,
@@ -242,6 +252,12 @@ TEST_F(ServerTest, ForwardAxisMakesAnalysisFollowTheTurn) {
   v1::AnalyzeResponse a, b;
   ASSERT_TRUE(analyze(mesh, v1::UP_AXIS_PLUS_Z, &a).ok());
   ASSERT_TRUE(analyze(turned, v1::UP_AXIS_PLUS_X, &b).ok());
+  // The answer says which facing it took: the one given.
+  EXPECT_EQ(b.facing().origin(), v1::Facing::ORIGIN_GIVEN);
+  ASSERT_EQ(b.facing().forward_size(), 3);
+  EXPECT_LT((Eigen::Vector3f(b.facing().forward().data()) - Eigen::Vector3f::UnitX()).norm(), 1e-6f);
+  EXPECT_EQ(b.facing().probability(), 1.0f);
+  EXPECT_EQ(b.facing().opposite_probability(), 0.0f);
   ASSERT_EQ(a.keypoints().positions_size(), b.keypoints().positions_size());
   for (int j = 0; j < a.keypoints().positions_size() / 3; ++j) {
     const Eigen::Vector3f pa(a.keypoints().positions().data() + 3 * j);
@@ -307,6 +323,9 @@ TEST_F(ServerTest, TransferMotionStreamsOneFramePerTargetInOrder) {
   while (reader->Read(&frame)) {
     EXPECT_EQ(frame.index(), count);
     EXPECT_EQ(frame.weights().weights_size() > 0, count == 0);
+    // The source's facing with frame 0 only, like its weights; each target's every frame.
+    EXPECT_EQ(frame.has_source_facing(), count == 0);
+    EXPECT_EQ(frame.target_facing().forward_size(), 3);
     EXPECT_EQ(pipeline::DecodeDraco(frame.deformed_draco())->mesh.num_vertices(),
               Body(2).num_vertices());
     ++count;
