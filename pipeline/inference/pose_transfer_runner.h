@@ -95,7 +95,8 @@ struct FacingReport {
   Eigen::Vector3d forward = Eigen::Vector3d::UnitZ();
   /// For kEstimated: the facing network's probability within one yaw bin (22.5 degrees)
   /// of `forward`'s bin, and of the opposite bin. `opposite` above `probability` means the
-  /// vote check turned the network's estimate round. 1 and 0 otherwise.
+  /// vote check (or a model's learned front/back check) turned the network's estimate
+  /// round. 1 and 0 otherwise.
   double probability = 1.0;
   double opposite = 0.0;
 };
