@@ -54,7 +54,7 @@ int RunAnalyze(const CliOptions& o, const std::vector<std::string>& args) {
               response.model().name().c_str(), static_cast<long long>(response.model().version()),
               response.timings().total_ms());
   std::fflush(stdout);
-  if (const std::string w = FacingWarning(response.facing(), args[0]); !w.empty()) {
+  if (const std::string w = FacingWarning(response.facing(), args[0], "--forward"); !w.empty()) {
     std::fprintf(stderr, "%s\n", w.c_str());
   }
   return kOk;

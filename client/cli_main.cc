@@ -26,6 +26,10 @@ ABSL_FLAG(int64_t, version, 0, "model version (0 = the newest available)");
 ABSL_FLAG(std::string, up, "+y", "up axis of the input meshes: +y, +z, -z, +x, ... (glTF is +y)");
 ABSL_FLAG(std::string, forward, "",
           "axis the input characters face (+z for glTF characters); empty: estimated by the model");
+ABSL_FLAG(std::string, source_forward, "",
+          "transfer, motion: axis the source faces, where it differs from --forward");
+ABSL_FLAG(std::string, target_forward, "",
+          "transfer, motion: axis the target (every target) faces, where it differs from --forward");
 ABSL_FLAG(bool, keep_orientation, false, "keep the source's global orientation");
 ABSL_FLAG(int32_t, fit_steps, 0,
           "steps of the surface fit (0-200; 0: none): the target's keypoints are moved until the "
@@ -62,12 +66,13 @@ const std::vector<Command>& Commands() {
        "Inputs and OUT: .obj .ply .drc .glb .gltf. OUT keeps SOURCE's vertex order. A glTF OUT of\n"
        "a glTF SOURCE keeps its rig, materials and UVs; of any other SOURCE it carries the\n"
        "predicted skeleton and weights as a skin.",
-       {"o", "weights", "preview", "model", "version", "up", "forward", "keep_orientation", "fit_steps", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
+       {"o", "weights", "preview", "model", "version", "up", "forward", "source_forward", "target_forward", "keep_orientation", "fit_steps", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"motion", RunMotion, "motion SOURCE TARGET... -o OUT_DIR", "one frame per target pose (+ BVH)",
        "Writes OUT_DIR/frame_NNNN.EXT, SOURCE in the pose of each target, with a progress bar.\n"
        "A TARGET is a mesh file, a folder of mesh files (sorted by name), or a glTF file with an\n"
        "animation (sampled at --fps). The source is analysed once on the server.",
-       {"o", "format", "bvh", "fps", "batch", "model", "version", "up", "forward", "keep_orientation", "fit_steps",
+       {"o", "format", "bvh", "fps", "batch", "model", "version", "up", "forward", "source_forward", "target_forward",
+        "keep_orientation", "fit_steps",
         "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"analyze", RunAnalyze, "analyze MESH -o OUT.glb", "an automatic rig (glTF skin)",
        "Writes MESH with its predicted skeleton and skinning weights as a glTF skin\n"
@@ -181,13 +186,24 @@ int Main(int argc, char** argv) {
   args.erase(args.begin());
   absl::StatusOr<pipeline::UpAxis> up = pipeline::ParseUpAxis(absl::GetFlag(FLAGS_up));
   if (!up.ok()) return Fail(kUsage, absl::StrCat("--up: ", up.status().message()));
-  absl::StatusOr<std::optional<pipeline::UpAxis>> forward =
-      pipeline::ParseForwardAxis(absl::GetFlag(FLAGS_forward), *up);
-  if (!forward.ok()) return Fail(kUsage, absl::StrCat("--forward: ", forward.status().message()));
+  std::optional<pipeline::UpAxis> forward[3];  // --forward, --source_forward, --target_forward
+  const std::pair<const char*, const absl::Flag<std::string>*> forward_flags[3] = {
+      {"forward", &FLAGS_forward}, {"source_forward", &FLAGS_source_forward},
+      {"target_forward", &FLAGS_target_forward}};
+  for (int i = 0; i < 3; ++i) {
+    absl::StatusOr<std::optional<pipeline::UpAxis>> axis =
+        pipeline::ParseForwardAxis(absl::GetFlag(*forward_flags[i].second), *up);
+    if (!axis.ok()) {
+      return Fail(kUsage, absl::StrCat("--", forward_flags[i].first, ": ", axis.status().message()));
+    }
+    forward[i] = *axis;
+  }
   absl::StatusOr<std::string> token = Token();
   if (!token.ok()) return Fail(kFile, std::string(token.status().message()));
   CliOptions options = OptionsFromFlags(*up, *std::move(token));
-  options.forward = *forward;
+  options.forward = forward[0];
+  options.source_forward = forward[1].has_value() ? forward[1] : forward[0];
+  options.target_forward = forward[2].has_value() ? forward[2] : forward[0];
   return command->run(options, args);
 }
 

@@ -20,6 +20,9 @@ struct CliOptions {
   int64_t version = 0;                     // 0: the newest available version
   pipeline::UpAxis up = pipeline::UpAxis::kPlusY;  // up axis of every input mesh
   std::optional<pipeline::UpAxis> forward;  // axis the input characters face; unset: estimated
+  // transfer and motion: the axis the source faces and the one every target faces
+  // (--source_forward, --target_forward; each `forward` where not given).
+  std::optional<pipeline::UpAxis> source_forward, target_forward;
   bool keep_orientation = false;           // keep the source's global orientation
   int fit_steps = 0;                       // surface fit steps (server-side; 0 = none)
   std::string out;                         // -o: output file (or folder for motion)

@@ -88,7 +88,7 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
   ServerConnection& server = **connection;
   v1::TransferMotionRequest request;
   server.FillModel(*request.mutable_model());
-  if (absl::Status s = FillUpload(source->mesh, {o.up, o.forward}, *request.mutable_source()); !s.ok()) {
+  if (absl::Status s = FillUpload(source->mesh, {o.up, o.source_forward}, *request.mutable_source()); !s.ok()) {
     return Fail(kFile, absl::StrCat(args[0], ": ", s.message()));
   }
   request.mutable_options()->set_keep_source_orientation(o.keep_orientation);
@@ -108,7 +108,7 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
     for (int i = start; i < end; ++i) {
       absl::StatusOr<pipeline::Mesh> pose = reader.Read((*poses)[i]);
       if (!pose.ok()) return Fail(kFile, std::string(pose.status().message()));
-      if (absl::Status s = FillUpload(*pose, {o.up, o.forward}, *request.add_targets()); !s.ok()) {
+      if (absl::Status s = FillUpload(*pose, {o.up, o.target_forward}, *request.add_targets()); !s.ok()) {
         return Fail(kFile, absl::StrCat((*poses)[i].path, ": ", s.message()));
       }
     }
@@ -146,9 +146,9 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
       }
       model = absl::StrCat(frame.model().name(), "/", frame.model().version());
       if (frame.has_source_facing() && source_warning.empty()) {
-        source_warning = FacingWarning(frame.source_facing(), "the source");
+        source_warning = FacingWarning(frame.source_facing(), "the source", "--source_forward");
       }
-      if (!FacingWarning(frame.target_facing(), "").empty()) unsure_poses.push_back(index);
+      if (!FacingWarning(frame.target_facing(), "", "").empty()) unsure_poses.push_back(index);
       bar.Update(start + ++received);
     }
     if (const grpc::Status s = stream->Finish(); !s.ok()) {
@@ -174,7 +174,7 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
     std::fprintf(stderr,
                  "warning: %zu of %d poses may face the other way (the model's facing estimate is "
                  "unsure: frames %s); if those frames are posed from behind, give the axis the "
-                 "characters face with --forward\n",
+                 "targets face with --target_forward\n",
                  unsure_poses.size(), total, absl::StrJoin(unsure_poses, ", ").c_str());
   }
   return kOk;

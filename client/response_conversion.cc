@@ -66,7 +66,8 @@ absl::StatusOr<pipeline::GltfRig> RigFromResponse(const v1::Keypoints& keypoints
   return RigFromResponse(keypoints, *W);
 }
 
-std::string FacingWarning(const v1::Facing& facing, const std::string& what) {
+std::string FacingWarning(const v1::Facing& facing, const std::string& what,
+                          const std::string& flag) {
   if (facing.origin() != v1::Facing::ORIGIN_ESTIMATED || facing.forward_size() != 3 ||
       facing.opposite_probability() <= kUncertainFacingShare * facing.probability()) {
     return "";
@@ -74,9 +75,9 @@ std::string FacingWarning(const v1::Facing& facing, const std::string& what) {
   return absl::StrFormat(
       "warning: %s may face the other way: the model took its front to be (%.2f, %.2f, %.2f) "
       "at probability %.2f, the opposite at %.2f; if the result is posed from behind, give "
-      "the axis the characters face with --forward",
+      "the axis it faces with %s",
       what, facing.forward(0), facing.forward(1), facing.forward(2), facing.probability(),
-      facing.opposite_probability());
+      facing.opposite_probability(), flag);
 }
 
 }  // namespace posetransfer::client

@@ -38,9 +38,10 @@ inline constexpr double kUncertainFacingShare = 0.1;
 
 /// A one-line warning (no newline) for an estimated facing whose opposite direction holds
 /// over kUncertainFacingShare of its probability (one that may be a half turn off, or one
-/// the detector's votes turned round), naming the mesh as `what` ("the target"); empty
-/// for a given facing or a sure one.
-std::string FacingWarning(const v1::Facing& facing, const std::string& what);
+/// the detector's votes turned round), naming the mesh as `what` ("the target") and the
+/// CLI flag that gives its axis (`flag`); empty for a given facing or a sure one.
+std::string FacingWarning(const v1::Facing& facing, const std::string& what,
+                          const std::string& flag);
 
 }  // namespace posetransfer::client
 

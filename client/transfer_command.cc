@@ -1,7 +1,6 @@
 #include <cstdio>
 #include <optional>
 #include <string>
-#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "client/commands.h"
@@ -32,10 +31,10 @@ int RunTransfer(const CliOptions& o, const std::vector<std::string>& args) {
   ServerConnection& server = **connection;
   v1::TransferRequest request;
   server.FillModel(*request.mutable_model());
-  if (absl::Status s = FillUpload(source->mesh, {o.up, o.forward}, *request.mutable_source()); !s.ok()) {
+  if (absl::Status s = FillUpload(source->mesh, {o.up, o.source_forward}, *request.mutable_source()); !s.ok()) {
     return Fail(kFile, absl::StrCat(args[0], ": ", s.message()));
   }
-  if (absl::Status s = FillUpload(target->mesh, {o.up, o.forward}, *request.mutable_target()); !s.ok()) {
+  if (absl::Status s = FillUpload(target->mesh, {o.up, o.target_forward}, *request.mutable_target()); !s.ok()) {
     return Fail(kFile, absl::StrCat(args[1], ": ", s.message()));
   }
   request.mutable_options()->set_keep_source_orientation(o.keep_orientation);
@@ -89,9 +88,13 @@ int RunTransfer(const CliOptions& o, const std::vector<std::string>& args) {
               response.model().name().c_str(), static_cast<long long>(response.model().version()),
               response.timings().total_ms());
   std::fflush(stdout);
-  for (const auto& [facing, what] : {std::pair{&response.source_facing(), "the source"},
-                                     {&response.target_facing(), "the target"}}) {
-    if (const std::string w = FacingWarning(*facing, what); !w.empty()) {
+  struct Mesh {
+    const v1::Facing* facing;
+    const char *what, *flag;
+  };
+  for (const Mesh& m : {Mesh{&response.source_facing(), "the source", "--source_forward"},
+                        Mesh{&response.target_facing(), "the target", "--target_forward"}}) {
+    if (const std::string w = FacingWarning(*m.facing, m.what, m.flag); !w.empty()) {
       std::fprintf(stderr, "%s\n", w.c_str());
     }
   }

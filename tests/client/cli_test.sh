@@ -113,6 +113,14 @@ expect_code 2 cli motion "$src" "$tgt" -o "$work/m2" --batch 0
 expect_code 2 cli transfer "$src" "$tgt" -o "$work/x.obj" --up sideways
 expect_code 2 cli transfer "$src" "$tgt" -o "$work/x.obj" --forward +y   # along up
 expect_code 0 cli transfer "$src" "$tgt" -o "$work/forward.obj" --forward +z
+# Each mesh's own axis: the target said to face +X is read otherwise (another result), and
+# the same axis given both ways gives the same result.
+expect_code 0 cli transfer "$src" "$tgt" -o "$work/forward_x.obj" --forward +z --target_forward +x
+expect_code 1 meshtool compare "$work/forward.obj" "$work/forward_x.obj" --tolerance 1e-3
+expect_code 0 cli transfer "$src" "$tgt" -o "$work/forward_z.obj" --source_forward +z --target_forward +z
+expect_code 0 meshtool compare "$work/forward.obj" "$work/forward_z.obj" --tolerance 1e-6
+expect_code 2 cli transfer "$src" "$tgt" -o "$work/x.obj" --target_forward sideways
+grep -q -- "--target_forward" "$work/err.txt"
 expect_code 3 cli transfer "$work/missing.obj" "$tgt" -o "$work/x.obj"
 printf 'not a mesh\n' > "$work/bad.obj"
 expect_code 3 cli transfer "$work/bad.obj" "$tgt" -o "$work/x.obj"

@@ -56,21 +56,23 @@ v1::Facing MakeFacing(v1::Facing::Origin origin, float probability, float opposi
 
 TEST(FacingWarning, OnlyAnEstimateWhoseOppositeIsPlausibleWarns) {
   // A given axis, a sure estimate, and one whose opposite holds under a tenth: no warning.
-  EXPECT_EQ(FacingWarning(MakeFacing(v1::Facing::ORIGIN_GIVEN, 1.0f, 0.0f), "the target"), "");
-  EXPECT_EQ(FacingWarning(MakeFacing(v1::Facing::ORIGIN_ESTIMATED, 0.95f, 0.01f), "the target"), "");
-  EXPECT_EQ(FacingWarning(MakeFacing(v1::Facing::ORIGIN_ESTIMATED, 0.5f, 0.045f), "the target"), "");
+  const auto warning = [](const v1::Facing& f) {
+    return FacingWarning(f, "the target", "--target_forward");
+  };
+  EXPECT_EQ(warning(MakeFacing(v1::Facing::ORIGIN_GIVEN, 1.0f, 0.0f)), "");
+  EXPECT_EQ(warning(MakeFacing(v1::Facing::ORIGIN_ESTIMATED, 0.95f, 0.01f)), "");
+  EXPECT_EQ(warning(MakeFacing(v1::Facing::ORIGIN_ESTIMATED, 0.5f, 0.045f)), "");
   // An estimate a half turn may be off names the mesh, the numbers and the way out; so
   // does one the votes turned round (its opposite the likelier for the facing network).
-  const std::string w =
-      FacingWarning(MakeFacing(v1::Facing::ORIGIN_ESTIMATED, 0.78f, 0.18f), "the target");
+  const std::string w = warning(MakeFacing(v1::Facing::ORIGIN_ESTIMATED, 0.78f, 0.18f));
   EXPECT_THAT(w, ::testing::HasSubstr("the target may face the other way"));
   EXPECT_THAT(w, ::testing::HasSubstr("(1.00, 0.00, 0.00) at probability 0.78, the opposite at 0.18"));
-  EXPECT_THAT(w, ::testing::HasSubstr("--forward"));
-  EXPECT_NE(FacingWarning(MakeFacing(v1::Facing::ORIGIN_ESTIMATED, 0.03f, 0.9f), "a.obj"), "");
+  EXPECT_THAT(w, ::testing::HasSubstr("with --target_forward"));
+  EXPECT_NE(warning(MakeFacing(v1::Facing::ORIGIN_ESTIMATED, 0.03f, 0.9f)), "");
   // A malformed answer (no vector) is not worth a warning.
   v1::Facing empty = MakeFacing(v1::Facing::ORIGIN_ESTIMATED, 0.5f, 0.5f);
   empty.clear_forward();
-  EXPECT_EQ(FacingWarning(empty, "the target"), "");
+  EXPECT_EQ(warning(empty), "");
 }
 
 }  // namespace
