@@ -99,7 +99,7 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
   const int digits = std::max<int>(4, static_cast<int>(std::to_string(total - 1).size()));
   std::string model;
   std::string source_warning;      // FacingWarning of the source (frame 0)
-  std::vector<int> unsure_poses;   // poses whose FacingWarning is not empty
+  std::vector<int> unsure_poses;   // poses whose facing FacingIsUnsure
   ProgressBar bar(total, stderr);
   bar.Update(0);
   for (int start = 0; start < total; start += o.batch) {
@@ -148,7 +148,7 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
       if (frame.has_source_facing() && source_warning.empty()) {
         source_warning = FacingWarning(frame.source_facing(), "the source", "--source_forward");
       }
-      if (!FacingWarning(frame.target_facing(), "", "").empty()) unsure_poses.push_back(index);
+      if (FacingIsUnsure(frame.target_facing())) unsure_poses.push_back(index);
       bar.Update(start + ++received);
     }
     if (const grpc::Status s = stream->Finish(); !s.ok()) {

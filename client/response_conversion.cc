@@ -66,12 +66,14 @@ absl::StatusOr<pipeline::GltfRig> RigFromResponse(const v1::Keypoints& keypoints
   return RigFromResponse(keypoints, *W);
 }
 
+bool FacingIsUnsure(const v1::Facing& facing) {
+  return facing.origin() == v1::Facing::ORIGIN_ESTIMATED && facing.forward_size() == 3 &&
+         facing.opposite_probability() > kUncertainFacingShare * facing.probability();
+}
+
 std::string FacingWarning(const v1::Facing& facing, const std::string& what,
                           const std::string& flag) {
-  if (facing.origin() != v1::Facing::ORIGIN_ESTIMATED || facing.forward_size() != 3 ||
-      facing.opposite_probability() <= kUncertainFacingShare * facing.probability()) {
-    return "";
-  }
+  if (!FacingIsUnsure(facing)) return "";
   return absl::StrFormat(
       "warning: %s may face the other way: the model took its front to be (%.2f, %.2f, %.2f) "
       "at probability %.2f, the opposite at %.2f; if the result is posed from behind, give "

@@ -36,10 +36,13 @@ absl::StatusOr<pipeline::GltfRig> RigFromResponse(const v1::Keypoints& keypoints
 /// Share of an estimated facing's probability its opposite must hold for FacingWarning.
 inline constexpr double kUncertainFacingShare = 0.1;
 
-/// A one-line warning (no newline) for an estimated facing whose opposite direction holds
-/// over kUncertainFacingShare of its probability (one that may be a half turn off, or one
-/// the detector's votes turned round), naming the mesh as `what` ("the target") and the
-/// CLI flag that gives its axis (`flag`); empty for a given facing or a sure one.
+/// Whether `facing` is an estimate whose opposite direction holds over
+/// kUncertainFacingShare of its probability: one that may be a half turn off, or one the
+/// detector's votes turned round.
+bool FacingIsUnsure(const v1::Facing& facing);
+
+/// A one-line warning (no newline) for a facing that FacingIsUnsure, naming the mesh as
+/// `what` ("the target") and the CLI flag that gives its axis (`flag`); empty otherwise.
 std::string FacingWarning(const v1::Facing& facing, const std::string& what,
                           const std::string& flag);
 
