@@ -19,6 +19,12 @@ at::Tensor BinAndNeighbours(const at::Tensor& c) {
   return at::cat({(c - 1).remainder(kFacingBins), c, (c + 1).remainder(kFacingBins)}, 1);
 }
 
+// The probability (B,) that yaw-bin probabilities p (B, kFacingBins) give bins c (B, 1)
+// and their neighbours.
+at::Tensor ProbabilityNearBin(const at::Tensor& p, const at::Tensor& c) {
+  return p.gather(1, BinAndNeighbours(c)).sum(1);
+}
+
 // Keypoints (B, K, 3) voted by N points: sum_i softmax_i(s_ik) (anchor_ik + 0.1 o_ik) for
 // scores (B, N, K, 4) = (s, o) and anchors broadcastable to (B, N, K, 3).
 at::Tensor SoftVote(const at::Tensor& scores, const at::Tensor& anchors) {
@@ -302,16 +308,15 @@ namespace {
 // (B, kFacingBins) and within one bin of the bin opposite it.
 std::pair<at::Tensor, at::Tensor> NearBestAndOpposite(const at::Tensor& log_p) {
   const at::Tensor p = at::softmax(log_p, -1);
-  auto near = [&](const at::Tensor& c) { return p.gather(1, BinAndNeighbours(c)).sum(1); };
   const at::Tensor best = p.argmax(-1, true);
-  return {near(best), near((best + kFacingBins / 2).remainder(kFacingBins))};
+  return {ProbabilityNearBin(p, best),
+          ProbabilityNearBin(p, (best + kFacingBins / 2).remainder(kFacingBins))};
 }
 
 }  // namespace
 
 at::Tensor FacingProbabilityNear(const at::Tensor& facing_scores, const at::Tensor& cos_sin) {
-  const at::Tensor bin = FacingBin(cos_sin).unsqueeze(-1);  // (B, 1)
-  return at::softmax(facing_scores, -1).gather(1, BinAndNeighbours(bin)).sum(1);
+  return ProbabilityNearBin(at::softmax(facing_scores, -1), FacingBin(cos_sin).unsqueeze(-1));
 }
 
 at::Tensor FacingIsAmbiguous(const at::Tensor& log_p) {
