@@ -61,6 +61,12 @@ ABSL_FLAG(double, max_tilt, -1,
 ABSL_FLAG(double, head_cut, -1,
           "Share of training identities read without their head (characters without one); "
           "0 = none.");
+ABSL_FLAG(double, pitch_share, -1,
+          "Share of training meshes pitched forwards or backwards about their own left-right "
+          "axis (bodies lying, swimming, crawling, bending over); 0 = none.");
+ABSL_FLAG(double, max_pitch, -1,
+          "Largest angle in degrees of --pitch_share's pitch (each drawn from [-max, max]; "
+          "the preset's is 90).");
 ABSL_FLAG(double, lower_crop, -1,
           "Share of training identities read only below a random height (0.4-0.9 of it: "
           "bodies cut at the knees, waist or chest); 0 = none.");
@@ -172,6 +178,10 @@ int main(int argc, char** argv) {
   if (absl::GetFlag(FLAGS_max_tilt) >= 0) config->augment.max_tilt_degrees = absl::GetFlag(FLAGS_max_tilt);
   if (absl::GetFlag(FLAGS_head_cut) >= 0) config->augment.head_cut = absl::GetFlag(FLAGS_head_cut);
   if (absl::GetFlag(FLAGS_lower_crop) >= 0) config->augment.lower_crop = absl::GetFlag(FLAGS_lower_crop);
+  if (absl::GetFlag(FLAGS_pitch_share) >= 0) config->augment.pitch_share = absl::GetFlag(FLAGS_pitch_share);
+  if (absl::GetFlag(FLAGS_max_pitch) >= 0) {
+    config->augment.max_pitch_degrees = absl::GetFlag(FLAGS_max_pitch);
+  }
   if (absl::GetFlag(FLAGS_extra_share) >= 0) config->augment.extra_share = absl::GetFlag(FLAGS_extra_share);
   if (absl::GetFlag(FLAGS_facing_neighbours) > 0) {
     config->net.facing_neighbours = absl::GetFlag(FLAGS_facing_neighbours);

@@ -140,6 +140,12 @@ absl::Status TrainConfig::Validate() const {
   if (!(augment.lower_crop >= 0 && augment.lower_crop <= 1)) {
     return absl::InvalidArgumentError("lower_crop must be in [0, 1]");
   }
+  if (!(augment.pitch_share >= 0 && augment.pitch_share <= 1)) {
+    return absl::InvalidArgumentError("pitch_share must be in [0, 1]");
+  }
+  if (!(augment.max_pitch_degrees >= 0 && augment.max_pitch_degrees <= 180)) {
+    return absl::InvalidArgumentError("max_pitch must be in [0, 180] degrees");
+  }
   if (!(augment.extra_share <= 1)) {
     return absl::InvalidArgumentError("extra_share must be in [0, 1] (or negative: uniform)");
   }
@@ -198,6 +204,10 @@ std::string TrainConfig::ToJson() const {
   if (augment.max_tilt_degrees > 0) j["augment"]["max_tilt_degrees"] = augment.max_tilt_degrees;
   if (augment.head_cut > 0) j["augment"]["head_cut"] = augment.head_cut;
   if (augment.lower_crop > 0) j["augment"]["lower_crop"] = augment.lower_crop;
+  if (augment.pitch_share > 0) {
+    j["augment"]["pitch_share"] = augment.pitch_share;
+    j["augment"]["max_pitch_degrees"] = augment.max_pitch_degrees;
+  }
   if (augment.extra_share >= 0) j["augment"]["extra_share"] = augment.extra_share;
   if (net.keypoint_refinement) j["network"]["keypoint_refinement"] = true;
   if (net.facing_check) {
@@ -293,6 +303,8 @@ std::string TrainCommand(const TrainConfig& config) {
   add("max_tilt", config.augment.max_tilt_degrees, preset->augment.max_tilt_degrees);
   add("head_cut", config.augment.head_cut, preset->augment.head_cut);
   add("lower_crop", config.augment.lower_crop, preset->augment.lower_crop);
+  add("pitch_share", config.augment.pitch_share, preset->augment.pitch_share);
+  add("max_pitch", config.augment.max_pitch_degrees, preset->augment.max_pitch_degrees);
   add("extra_share", config.augment.extra_share, preset->augment.extra_share);
   add("skin_weight", config.loss.skin, preset->loss.skin);
   add("cycle_weight", config.loss.cycle, preset->loss.cycle);

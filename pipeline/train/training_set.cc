@@ -16,6 +16,7 @@
 #include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/geometry/surface_samples.h"
 #include "pipeline/kinematics/tensor_convert.h"
+#include "pipeline/model/pose_transfer_net.h"
 #include "pipeline/skeleton/standard_trees.h"
 
 namespace posetransfer::pipeline {
@@ -136,6 +137,16 @@ size_t DrawIdentity(const TrainingSet& set, double extra_share, size_t other,
   return i;
 }
 
+// The turn by `angle` (radians) about the horizontal axis across the facing of
+// `keypoints` (K by 3, +Y up) of `tree`: a positive angle leans the front down.
+Eigen::Matrix3f PitchAboutSide(const KinematicTree& tree, const Vertices& keypoints, float angle) {
+  // FacingFromJoints: the facing is R_y(yaw) (0, 0, 1) = (sin, 0, cos); R_y(yaw) (1, 0, 0) =
+  // (cos, 0, -sin) is across it, and a turn about it by a positive angle takes +Y to the front.
+  const at::Tensor cs = FacingFromJoints(tree, ToTensor(keypoints).unsqueeze(0)).squeeze(0);
+  const float c = cs[0].item<float>(), s = cs[1].item<float>();
+  return Eigen::AngleAxisf(angle, Eigen::Vector3f(c, 0, -s)).toRotationMatrix();
+}
+
 }  // namespace
 
 absl::StatusOr<TrainingSet> TrainingSet::Load(const std::string& root,
@@ -203,6 +214,7 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
   std::normal_distribution<float> gauss(0.0f, 1.0f);
   const int k = static_cast<int>(set.identities[0].keypoints[0].rows());
   const HeadOfTree head = FindHead(set.tree);
+  const absl::StatusOr<const KinematicTree*> tree = StandardTree(set.tree);
   std::vector<at::Tensor> pts[4], kps[4], world[4], center[4], scale[4];
   std::vector<float> facing_noise[4];
   for (int b = 0; b < batch; ++b) {
@@ -262,9 +274,14 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
           tilt = Eigen::AngleAxisf(angle, Eigen::Vector3f(std::cos(axis), 0, std::sin(axis)))
                      .toRotationMatrix();
         }
-        const Eigen::Matrix3f R =
+        Eigen::Matrix3f R =
             tilt * Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY()).toRotationMatrix() *
             aniso.asDiagonal();
+        if (augment.pitch_share > 0 && tree.ok() && u(rng) < augment.pitch_share) {
+          const float angle =
+              static_cast<float>(augment.max_pitch_degrees * M_PI / 180 * (2 * u(rng) - 1));
+          R = PitchAboutSide(**tree, id.keypoints[p].cast<float>() * R.transpose(), angle) * R;
+        }
         Vertices V(points, 3);
         if (surface.empty()) {
           for (int i = 0; i < points; ++i) V.row(i) = id.poses[p].row(subset[i]);

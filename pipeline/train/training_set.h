@@ -48,6 +48,15 @@ struct AugmentOptions {
   /// [0, max_tilt_degrees] (with its labels), so the networks also see bodies lying,
   /// swimming or crawling; 0 keeps every body upright (and draws nothing from the rng).
   double max_tilt_degrees = 0;
+  /// Share of meshes pitched forwards or backwards about their own left-right axis (the
+  /// horizontal axis across their labelled facing, FacingFromJoints) by an angle drawn
+  /// from [-max_pitch_degrees, max_pitch_degrees], with their labels: bodies lying prone
+  /// or on their back, swimming, crawling or bending over. Unlike max_tilt it never rolls
+  /// a body onto its side, so a humanoid's facing label (across its hips) stays defined
+  /// at any angle; a quadruped's (along its spine) only below 90 degrees less its spine's
+  /// slope. Drawn after the turn about +Y; 0 draws nothing from the rng.
+  double pitch_share = 0;
+  double max_pitch_degrees = 90;
   /// Share of identities read without their head, as characters modelled or exported
   /// without one are: the points nearest to a bone ending at the tree's "head" joint or
   /// beyond it, and past a plane across the neck-to-head bone at a random place in its

@@ -131,6 +131,45 @@ TEST(SampleBatch, TiltLeansBodiesWithTheirLabels) {
   }
 }
 
+// pitch_share leans bodies forwards and backwards about their own left-right axis: the
+// spine leaves +Y (towards the front or the back) while the labelled facing, across the
+// hips, stays on the floor where it was before the pitch, and the labels move with the
+// points.
+TEST(SampleBatch, PitchLeansBodiesAboutTheirSideAxis) {
+  const TrainingSet set = SmallTrainingSet();
+  const KinematicTree& tree = Humanoid24Tree();
+  const int64_t pelvis = *tree.JointIndex("pelvis"), neck = *tree.JointIndex("neck");
+  const int64_t left_hip = *tree.JointIndex("left_hip"), right_hip = *tree.JointIndex("right_hip");
+  AugmentOptions pitched;
+  pitched.pitch_share = 1;
+  pitched.max_pitch_degrees = 90;
+  std::mt19937_64 rng(4);
+  const TrainingBatch batch = SampleBatch(set, 16, 256, pitched, rng);
+  double most_lean = 0, most_hip_height = 0;
+  for (int r = 0; r < 4; ++r) {
+    const at::Tensor& k = batch.keypoints[r];
+    const at::Tensor spine = k.select(1, neck) - k.select(1, pelvis);
+    const at::Tensor cos_y = spine.select(-1, 1) / spine.norm(2, -1);
+    most_lean = std::max(most_lean, at::acos(cos_y.clamp(-1, 1)).max().item<double>() * 180 / M_PI);
+    // The hips' axis stays as level as the pose holds it (the pitch turns about it).
+    const at::Tensor across = k.select(1, left_hip) - k.select(1, right_hip);
+    most_hip_height = std::max(
+        most_hip_height,
+        (across.select(-1, 1).abs() / across.norm(2, -1)).max().item<double>());
+    // The spine leans along the facing: its floor part is (anti)parallel to it.
+    const at::Tensor facing = FacingFromJoints(tree, k);  // (cos, sin): forward (sin, 0, cos)
+    const at::Tensor side = spine.select(-1, 0) * facing.select(-1, 0) -
+                            spine.select(-1, 2) * facing.select(-1, 1);
+    EXPECT_LT((side.abs() / spine.norm(2, -1)).max().item<float>(), 0.35f) << r;
+    const at::Tensor lo = std::get<0>(batch.points[r].min(1, true)) - 0.05;
+    const at::Tensor hi = std::get<0>(batch.points[r].max(1, true)) + 0.05;
+    EXPECT_TRUE(((k >= lo) & (k <= hi)).all().item<bool>()) << r;
+  }
+  RecordProperty("leaning_degrees", std::to_string(most_lean));
+  EXPECT_GT(most_lean, 60.0);
+  EXPECT_LT(most_hip_height, 0.35);
+}
+
 // Augmentation by a turn about +Y alone (no noise, no anisotropy): distances, and heights
 // in TrainingBatch::world, are the pose's.
 AugmentOptions UnscaledNoiseless(double surface_fraction) {
