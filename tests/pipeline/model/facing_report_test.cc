@@ -51,7 +51,7 @@ struct Shipped {
 };
 Shipped LoadShipped() {
   absl::StatusOr<std::unique_ptr<PoseTransferRunner>> runner =
-      PoseTransferRunner::Load(POSETRANSFER_SOURCE_DIR "/models/humanoid/16", {.threads = 1});
+      PoseTransferRunner::Load(POSETRANSFER_SOURCE_DIR "/models/humanoid/17", {.threads = 1});
   EXPECT_TRUE(runner.ok()) << runner.status();
   std::vector<testing::UnseenMesh> meshes =
       testing::UnseenPosedMeshes(Humanoid24Tree(), 1, 1, /*first_seed=*/961, /*pose_seed=*/5);

@@ -130,7 +130,7 @@ TEST(JointPlacement, BringsAShippedModelsLimbJointsCloserToTheRig) {
   std::vector<std::unique_ptr<PoseTransferRunner>> runners;
   for (int rounds : {0, -1}) {
     absl::StatusOr<std::unique_ptr<PoseTransferRunner>> r = PoseTransferRunner::Load(
-        POSETRANSFER_SOURCE_DIR "/models/humanoid/16", {.threads = 1, .joint_placement_rounds = rounds});
+        POSETRANSFER_SOURCE_DIR "/models/humanoid/17", {.threads = 1, .joint_placement_rounds = rounds});
     ASSERT_TRUE(r.ok()) << r.status();
     runners.push_back(std::move(*r));
   }
@@ -156,7 +156,7 @@ TEST(JointPlacement, BringsAShippedModelsLimbJointsCloserToTheRig) {
 
 TEST(JointPlacement, RunnerRefusesRoundsOutOfRange) {
   for (int rounds : {-2, kMaxJointPlacementRounds + 1}) {
-    EXPECT_THAT(PoseTransferRunner::Load(POSETRANSFER_SOURCE_DIR "/models/humanoid/16",
+    EXPECT_THAT(PoseTransferRunner::Load(POSETRANSFER_SOURCE_DIR "/models/humanoid/17",
                                          {.threads = 1, .joint_placement_rounds = rounds}),
                 StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("rounds")));
   }
