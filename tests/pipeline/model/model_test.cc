@@ -132,9 +132,9 @@ TEST(SampleBatch, TiltLeansBodiesWithTheirLabels) {
 }
 
 // pitch_share leans bodies forwards and backwards about their own left-right axis: the
-// spine leaves +Y (towards the front or the back) while the labelled facing, across the
-// hips, stays on the floor where it was before the pitch, and the labels move with the
-// points.
+// spine leaves +Y along the labelled facing (towards the front or the back, not
+// sideways), the hips' axis stays level (no body is rolled onto its side), and the labels
+// move with the points.
 TEST(SampleBatch, PitchLeansBodiesAboutTheirSideAxis) {
   const TrainingSet set = SmallTrainingSet();
   const KinematicTree& tree = Humanoid24Tree();
