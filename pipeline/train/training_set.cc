@@ -45,8 +45,8 @@ std::vector<int> Iota(int64_t n) {
   return all;
 }
 
-// The tree called `tree_name` (one of StandardTree's) and its "neck" and "head" joints;
-// head is -1 when either is missing.
+// The tree called `tree_name` (one of StandardTree's; null for any other name) and its
+// "neck" and "head" joints; head is -1 when either is missing.
 struct HeadOfTree {
   const KinematicTree* tree = nullptr;
   int neck = -1, head = -1;
@@ -55,7 +55,7 @@ HeadOfTree FindHead(const std::string& tree_name) {
   const absl::StatusOr<const KinematicTree*> tree = StandardTree(tree_name);
   if (!tree.ok()) return {};
   const absl::StatusOr<int> neck = (*tree)->JointIndex("neck"), head = (*tree)->JointIndex("head");
-  if (!neck.ok() || !head.ok()) return {};
+  if (!neck.ok() || !head.ok()) return {*tree};
   return {*tree, *neck, *head};
 }
 
@@ -214,7 +214,6 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
   std::normal_distribution<float> gauss(0.0f, 1.0f);
   const int k = static_cast<int>(set.identities[0].keypoints[0].rows());
   const HeadOfTree head = FindHead(set.tree);
-  const absl::StatusOr<const KinematicTree*> tree = StandardTree(set.tree);
   std::vector<at::Tensor> pts[4], kps[4], world[4], center[4], scale[4];
   std::vector<float> facing_noise[4];
   for (int b = 0; b < batch; ++b) {
@@ -277,10 +276,10 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
         Eigen::Matrix3f R =
             tilt * Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY()).toRotationMatrix() *
             aniso.asDiagonal();
-        if (augment.pitch_share > 0 && tree.ok() && u(rng) < augment.pitch_share) {
+        if (augment.pitch_share > 0 && head.tree != nullptr && u(rng) < augment.pitch_share) {
           const float angle =
               static_cast<float>(augment.max_pitch_degrees * M_PI / 180 * (2 * u(rng) - 1));
-          R = PitchAboutSide(**tree, id.keypoints[p].cast<float>() * R.transpose(), angle) * R;
+          R = PitchAboutSide(*head.tree, id.keypoints[p].cast<float>() * R.transpose(), angle) * R;
         }
         Vertices V(points, 3);
         if (surface.empty()) {
