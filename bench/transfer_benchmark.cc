@@ -1,7 +1,7 @@
 // Per-request cost of the shipped humanoid model on this machine: one transfer of two
 // ~7k-vertex meshes through PoseTransferRunner, and its parts (a cached source skips its
 // analysis; a sphere, whose facing is ambiguous, gets the 8-turn facing ensemble and the
-// vote check of its facing).
+// vote check of its facing, and as a target the overlay check of its facing).
 //   build/bin/transfer_benchmark [--benchmark_filter=...]
 // Reads the newest version of models/humanoid (or the version directory in the
 // POSETRANSFER_MODEL environment variable) and samples/ relative to the project root
@@ -40,7 +40,8 @@ const Fixture* Load() {
     // POSETRANSFER_MIRROR_KEYPOINTS=1: RunnerOptions::mirror_keypoints;
     // POSETRANSFER_JOINT_PLACEMENT_ROUNDS=N: RunnerOptions::joint_placement_rounds;
     // POSETRANSFER_FACING_VOTE_CHECK=0: RunnerOptions::facing_vote_check off;
-    // POSETRANSFER_SKELETON_TWIST=0: RunnerOptions::skeleton_twist off.
+    // POSETRANSFER_SKELETON_TWIST=0: RunnerOptions::skeleton_twist off;
+    // POSETRANSFER_FACING_OVERLAY_CHECK=0: RunnerOptions::facing_overlay_check off.
     const bool mirror = std::getenv("POSETRANSFER_MIRROR_KEYPOINTS") != nullptr;
     const char* rounds_text = std::getenv("POSETRANSFER_JOINT_PLACEMENT_ROUNDS");
     const int rounds = rounds_text != nullptr ? std::atoi(rounds_text) : -1;
@@ -48,14 +49,18 @@ const Fixture* Load() {
     const bool vote = vote_text == nullptr || std::string(vote_text) != "0";
     const char* twist_text = std::getenv("POSETRANSFER_SKELETON_TWIST");
     const bool twist = twist_text == nullptr || std::string(twist_text) != "0";
+    const char* overlay_text = std::getenv("POSETRANSFER_FACING_OVERLAY_CHECK");
+    const bool overlay = overlay_text == nullptr || std::string(overlay_text) != "0";
     std::fprintf(stderr,
-                 "transfer_benchmark: %s%s, joint placement rounds %d (-1: default)%s%s\n",
+                 "transfer_benchmark: %s%s, joint placement rounds %d (-1: default)%s%s%s\n",
                  model.c_str(), mirror ? ", mirror_keypoints" : "", rounds,
-                 vote ? "" : ", no facing vote check", twist ? "" : ", no skeleton twist");
+                 vote ? "" : ", no facing vote check", twist ? "" : ", no skeleton twist",
+                 overlay ? "" : ", no facing overlay check");
     auto runner = PoseTransferRunner::Load(model, {.threads = 2,
                                                    .mirror_keypoints = mirror,
                                                    .joint_placement_rounds = rounds,
                                                    .facing_vote_check = vote,
+                                                   .facing_overlay_check = overlay,
                                                    .skeleton_twist = twist});
     // The 6,710-vertex sample as both source and target.
     auto s = ReadMeshFile(root + "/samples/humanoid_tgt.obj");
@@ -108,6 +113,19 @@ void BM_AnalyzeAmbiguousTarget(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_AnalyzeAmbiguousTarget)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// A cached source onto a cached sphere: the overlay check reads the sphere turned round
+// as well and poses the source both ways (BM_TransferCachedSource/fit_steps:0 without it).
+void BM_TransferToAmbiguousTarget(benchmark::State& state) {
+  const Fixture* f = Load();
+  auto s = f->runner->Analyze(f->source, {});
+  auto t = f->runner->Analyze(f->sphere, {}, AnalysisRole::kTarget);
+  for (auto _ : state) {
+    auto r = f->runner->Transfer(*s->analysis, *t->analysis, {});
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_TransferToAmbiguousTarget)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Argument: TransferOptions::fit_steps (0: no surface fit).
 void BM_TransferCachedSource(benchmark::State& state) {

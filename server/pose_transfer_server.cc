@@ -81,6 +81,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferServer>> PoseTransferServer::Start(
   runner.mirror_keypoints = options.mirror_keypoints;
   runner.joint_placement_rounds = options.joint_placement_rounds;
   runner.facing_vote_check = options.facing_vote_check;
+  runner.facing_overlay_check = options.facing_overlay_check;
   runner.skeleton_twist = options.skeleton_twist;
   ModelManagerOptions m;
   m.root = options.model_root;

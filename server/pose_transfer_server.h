@@ -38,6 +38,8 @@ struct ServerOptions {
   int joint_placement_rounds = -1;
   /// pipeline::RunnerOptions::facing_vote_check for every model.
   bool facing_vote_check = true;
+  /// pipeline::RunnerOptions::facing_overlay_check for every model.
+  bool facing_overlay_check = true;
   /// pipeline::RunnerOptions::skeleton_twist for every model.
   bool skeleton_twist = true;
   /// Source analyses kept (0 disables the cache).

@@ -208,7 +208,7 @@ absl::Status RequestHandler::Transfer(const v1::TransferRequest& request,
   const absl::Time encode_start = absl::Now();
   PT_RETURN_IF_ERROR(FillTransfer(source.mesh, r, serving, /*with_source=*/true, response));
   FillFacing(s->facing, *response.mutable_source_facing());
-  FillFacing(t->facing, *response.mutable_target_facing());
+  FillFacing(r.target_facing, *response.mutable_target_facing());
   timings.set_encode_ms(MillisSince(encode_start));
   timings.set_total_ms(MillisSince(start));
   return absl::OkStatus();
@@ -257,7 +257,7 @@ absl::Status RequestHandler::TransferMotion(
     frame.set_index(i);
     PT_RETURN_IF_ERROR(FillTransfer(source.mesh, r, serving, /*with_source=*/i == 0, frame));
     if (i == 0) FillFacing(s->facing, *frame.mutable_source_facing());
-    FillFacing(t->facing, *frame.mutable_target_facing());
+    FillFacing(r.target_facing, *frame.mutable_target_facing());
     timings.set_encode_ms(MillisSince(encode_start));
     timings.set_total_ms(MillisSince(i == 0 ? start : frame_start));
     if (!emit(frame)) return absl::CancelledError("the client stopped reading the motion");

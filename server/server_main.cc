@@ -31,6 +31,10 @@ ABSL_FLAG(bool, facing_vote_check, true,
           "turn an estimated facing round where the keypoint detector's votes are clearly "
           "sharper from behind and the facing network finds that plausible (extra detector "
           "passes for those meshes only)");
+ABSL_FLAG(bool, facing_overlay_check, true,
+          "where a target's estimated facing is ambiguous, also read it turned round and keep "
+          "that reading if the source posed by it overlays the target closer (a second target "
+          "analysis and two more poses, for those transfers only)");
 ABSL_FLAG(bool, skeleton_twist, true,
           "take the twist of hips, shoulders and the chest from the skeleton where a bent knee "
           "or elbow, or the collars, show it (instead of from the twist network alone)");
@@ -73,6 +77,7 @@ int Run() {
   o.mirror_keypoints = absl::GetFlag(FLAGS_mirror_keypoints);
   o.joint_placement_rounds = absl::GetFlag(FLAGS_joint_placement_rounds);
   o.facing_vote_check = absl::GetFlag(FLAGS_facing_vote_check);
+  o.facing_overlay_check = absl::GetFlag(FLAGS_facing_overlay_check);
   o.skeleton_twist = absl::GetFlag(FLAGS_skeleton_twist);
   o.analysis_cache_entries = static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_cache_entries)));
   o.metrics_address = absl::GetFlag(FLAGS_metrics_address);

@@ -61,6 +61,10 @@ ABSL_FLAG(int32_t, joint_placement_rounds, -1,
 ABSL_FLAG(bool, facing_vote_check, true,
           "With --model: turn an estimated facing round where the detector's votes say so "
           "(RunnerOptions::facing_vote_check; --nofacing_vote_check: never).");
+ABSL_FLAG(bool, facing_overlay_check, true,
+          "With --model: read an ambiguous target turned round as well and keep the reading "
+          "whose result overlays it closer (RunnerOptions::facing_overlay_check; "
+          "--nofacing_overlay_check: never).");
 ABSL_FLAG(bool, skeleton_twist, true,
           "With --model: the twist of hips, shoulders and the chest from the skeleton where "
           "it shows it (RunnerOptions::skeleton_twist; --noskeleton_twist: the twist network "
@@ -107,6 +111,7 @@ absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
       {.mirror_keypoints = absl::GetFlag(FLAGS_mirror_keypoints),
        .joint_placement_rounds = absl::GetFlag(FLAGS_joint_placement_rounds),
        .facing_vote_check = absl::GetFlag(FLAGS_facing_vote_check),
+       .facing_overlay_check = absl::GetFlag(FLAGS_facing_overlay_check),
        .skeleton_twist = absl::GetFlag(FLAGS_skeleton_twist)});
 }
 

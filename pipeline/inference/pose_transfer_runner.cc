@@ -1,5 +1,7 @@
 #include "pipeline/inference/pose_transfer_runner.h"
 
+#include <utility>
+
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 #include <torch/nn.h>
@@ -9,7 +11,9 @@
 #include "pipeline/common/status_macros.h"
 #include "pipeline/geometry/surface_samples.h"
 #include "pipeline/inference/transfer_with_network.h"
+#include "pipeline/kinematics/forward_kinematics.h"
 #include "pipeline/kinematics/tensor_convert.h"
+#include "pipeline/model/facing_overlay.h"
 #include "pipeline/model/joint_placement.h"
 #include "pipeline/model/model_repository.h"
 #include "pipeline/model/surface_fit.h"
@@ -20,11 +24,20 @@ namespace posetransfer::pipeline {
 
 class MeshAnalysisHandle {
  public:
-  MeshAnalysisHandle(MeshAnalysis analysis, at::Tensor weights, CanonicalFrame frame)
-      : analysis(std::move(analysis)), weights(std::move(weights)), frame(std::move(frame)) {}
+  MeshAnalysisHandle(MeshAnalysis analysis, at::Tensor weights, CanonicalFrame frame,
+                     FacingReport facing, NetworkInputs inputs)
+      : analysis(std::move(analysis)),
+        weights(std::move(weights)),
+        frame(std::move(frame)),
+        facing(std::move(facing)),
+        inputs(std::move(inputs)) {}
   const MeshAnalysis analysis;  // canonical frame, batch of one
   const at::Tensor weights;     // (1, N, K); undefined for AnalysisRole::kTarget
   const CanonicalFrame frame;
+  const FacingReport facing;
+  // What the networks read (canonical frame), kept where the facing was estimated so
+  // that a transfer can read the mesh turned round (the overlay check); else undefined.
+  const NetworkInputs inputs;
 };
 
 namespace {
@@ -89,6 +102,45 @@ FacingReport ReportFacing(const MeshAnalysis& m, const CanonicalFrame& frame, bo
   return report;
 }
 
+// The networks' reading of canonical inputs with `facing` (undefined: estimated) and
+// `given` keypoints (undefined: detected, then placed from the weights).
+MeshAnalysis AnalyzeInputs(PoseTransferNet& net, const NetworkInputs& in,
+                           const at::Tensor& facing, bool source, const at::Tensor& given) {
+  MeshAnalysis m = net->Analyze(in.points, facing, source, in.samples, given);
+  if (!given.defined()) PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
+  return m;
+}
+
+// The target's facing a half turn round: the report's direction turned, its probabilities
+// exchanged (the opposite above the probability says the estimate was turned).
+FacingReport TurnedRound(FacingReport facing) {
+  facing.forward = -facing.forward;
+  std::swap(facing.probability, facing.opposite);
+  return facing;
+}
+
+// The overlay check (pipeline/model/facing_overlay.h): where the target's estimated
+// facing may be a half turn off, the target read turned round (into `turned`) if the
+// source posed by that reading lies closer over the target's surface by enough to
+// outweigh the facing network's and the vote check's odds. Returns whether it did.
+bool TurnTargetByOverlay(PoseTransferNet& net, const MeshAnalysisHandle& source,
+                         const MeshAnalysisHandle& target, MeshAnalysis& turned) {
+  if (!net->facing_overlay_check() || !target.inputs.points.defined()) return false;
+  if (!OverlayCheckPlausible(target.facing.probability, target.facing.opposite)) return false;
+  turned = AnalyzeInputs(net, target.inputs, -target.analysis.facing, /*source=*/false, {});
+  auto distance = [&](const MeshAnalysis& read) {
+    const double scale = (SummedBoneLength(net->tree(), read.keypoints) /
+                          SummedBoneLength(net->tree(), source.analysis.keypoints).clamp_min(1e-12))
+                             .item<double>();
+    return OverlayDistance(TransferPose(net, source.analysis, read, source.weights).refined,
+                           scale, read.points);
+  };
+  const at::Tensor& gain = target.analysis.facing_vote_gain;
+  const double log_odds = HalfTurnLogOdds(target.facing.probability, target.facing.opposite,
+                                          gain.defined() ? gain.item<double>() : 0.0);
+  return TurnByOverlay(log_odds, distance(target.analysis), distance(turned));
+}
+
 }  // namespace
 
 absl::Status ValidateTransferOptions(const TransferOptions& options, const std::string& tree) {
@@ -144,8 +196,7 @@ absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Me
     if (keypoints != nullptr) {
       given = PointsTensor(ToCanonical(keypoints->cast<float>(), frame));
     }
-    MeshAnalysis m = net->Analyze(in.points, facing, source, in.samples, given);
-    if (!given.defined()) PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
+    MeshAnalysis m = AnalyzeInputs(net, in, facing, source, given);
     at::Tensor weights;
     AnalysisResult out;
     out.keypoints = FromCanonical(ToVertices(m.keypoints), frame).cast<double>();
@@ -157,8 +208,10 @@ absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Me
       return absl::InternalError("the model produced non-finite keypoints or weights");
     }
     out.facing = ReportFacing(m, frame, yaw.has_value());
-    out.analysis = std::make_shared<const MeshAnalysisHandle>(std::move(m), std::move(weights),
-                                                               std::move(frame));
+    const bool estimated = out.facing.origin == FacingReport::Origin::kEstimated;
+    out.analysis = std::make_shared<const MeshAnalysisHandle>(
+        std::move(m), std::move(weights), std::move(frame), out.facing,
+        estimated ? in : NetworkInputs{});
     return out;
   });
 }
@@ -174,10 +227,13 @@ absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net,
   PT_RETURN_IF_ERROR(ValidateTransferOptions(options, net->tree().name()));
   return CatchTorch("transfer", [&]() -> absl::StatusOr<RunnerResult> {
     torch::NoGradGuard no_grad;
-    MeshAnalysis fitted = target.analysis;
+    MeshAnalysis turned;
+    const bool turn = TurnTargetByOverlay(net, source, target, turned);
+    const MeshAnalysis& read = turn ? turned : target.analysis;
+    MeshAnalysis fitted = read;
     if (options.fit_steps > 0) {
       fitted.keypoints =
-          FitTargetKeypoints(net->tree(), source.analysis, source.weights, target.analysis,
+          FitTargetKeypoints(net->tree(), source.analysis, source.weights, read,
                              {options.keep_source_orientation, net->twist_references()},
                              FitOptions(options));
     }
@@ -194,6 +250,7 @@ absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net,
     out.result_keypoints = FromCanonical(ToVertices(r.joints), source.frame).cast<double>();
     out.local_rotations = ToRotations(r.local_rotations);
     out.global_rotations = ToRotations(r.global_rotations);
+    out.target_facing = turn ? TurnedRound(target.facing) : target.facing;
     return out;
   });
 }
@@ -251,6 +308,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   state->model.net->set_mirror_keypoints(options.mirror_keypoints);
   state->model.net->set_facing_vote_check(options.facing_vote_check);
   state->model.net->set_skeleton_twist(options.skeleton_twist);
+  state->model.net->set_facing_overlay_check(options.facing_overlay_check);
   if (options.joint_placement_rounds >= 0) {
     state->model.net->set_joint_placement_rounds(options.joint_placement_rounds);
   }

@@ -42,6 +42,13 @@ struct RunnerOptions {
   /// front/back check keep its answer). Four extra detector readings, for the meshes whose
   /// opposite facing holds at least kFacingOppositeRatio of the estimate's probability only.
   bool facing_vote_check = true;
+  /// Where the target's estimated facing may be a half turn off (the vote check's gate),
+  /// a transfer also reads the target turned round and keeps that reading if the source
+  /// posed by it lies closer over the target's surface by enough to outweigh the facing
+  /// network's and the vote check's odds (PoseTransferNetImpl::set_facing_overlay_check,
+  /// pipeline/model/facing_overlay.h). A second target analysis and two more poses, for
+  /// those transfers only.
+  bool facing_overlay_check = true;
   /// The twist of a joint above a hinge (hips above knees, shoulders above elbows) or
   /// between two side joints (the chest between its collars) comes from the skeleton
   /// where it shows it clearly (a bend of over about 24 degrees), not from the twist
@@ -117,6 +124,9 @@ struct RunnerResult {
   Keypoints source_keypoints, target_keypoints, result_keypoints;
   /// Per-joint rotations L_j (local) and G_j (global), in the canonical +Y-up frame.
   std::vector<Eigen::Matrix3d> local_rotations, global_rotations;
+  /// The facing the target was read with: its analysis's (AnalysisResult::facing), or
+  /// that turned round where the overlay check turned it (RunnerOptions).
+  FacingReport target_facing;
 };
 
 class PoseTransferRunner {

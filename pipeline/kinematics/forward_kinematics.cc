@@ -17,6 +17,16 @@ void CheckRotations(const KinematicTree& tree, const at::Tensor& R, const char* 
 
 }  // namespace
 
+at::Tensor SummedBoneLength(const KinematicTree& tree, const at::Tensor& joints) {
+  std::vector<int64_t> child, parent;
+  for (int j = 1; j < tree.num_joints(); ++j) {
+    child.push_back(j);
+    parent.push_back(tree.parents()[static_cast<size_t>(j)]);
+  }
+  const at::Tensor c = at::tensor(child, at::kLong), p = at::tensor(parent, at::kLong);
+  return (joints.index_select(1, c) - joints.index_select(1, p)).norm(2, -1).sum(-1);
+}
+
 at::Tensor GlobalRotations(const KinematicTree& tree, const at::Tensor& local_rotations) {
   CheckRotations(tree, local_rotations, "local rotations");
   std::vector<at::Tensor> global(tree.num_joints());

@@ -19,6 +19,10 @@ at::Tensor GlobalRotations(const KinematicTree& tree, const at::Tensor& local_ro
 at::Tensor ForwardKinematics(const KinematicTree& tree, const at::Tensor& source_joints,
                              const at::Tensor& global_rotations);
 
+/// Summed bone lengths (B,) of joints (B, K, 3) of `tree`: a skeleton's size, whatever its
+/// pose. Same units as `joints`.
+at::Tensor SummedBoneLength(const KinematicTree& tree, const at::Tensor& joints);
+
 /// A_j = [G_j | J'_j - G_j k_s[j]] (B, K, 3, 4): maps a source-frame point near bone j
 /// (the bone j -> c(j), or the leaf j) to the posed frame, x' = G_j x + t_j.
 at::Tensor BoneTransforms(const at::Tensor& source_joints, const at::Tensor& global_rotations,

@@ -408,10 +408,11 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
       (OppositeFacingLogRatio(m.facing_logits) >= std::log(kFacingOppositeRatio))
           .any()
           .item<bool>()) {
-    const at::Tensor turn =
-        TurnByVotes(m.facing_logits, AlignedVoteGain(detector_reads, m, in)).unsqueeze(-1);
+    const at::Tensor gain = AlignedVoteGain(detector_reads, m, in);
+    const at::Tensor turn = TurnByVotes(m.facing_logits, gain);
+    m.facing_vote_gain = at::where(turn, -gain, gain);  // antisymmetric: at the facing used
     if (turn.any().item<bool>()) {
-      m.facing = at::where(turn, -m.facing, m.facing);
+      m.facing = at::where(turn.unsqueeze(-1), -m.facing, m.facing);
       align(m.facing);
     }
   }

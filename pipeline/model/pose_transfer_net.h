@@ -70,6 +70,8 @@ struct MeshAnalysis {
                              // (where options().facing_check; else undefined). When
                              // the check turned an estimate round, `facing` is the
                              // turned one and facing_logits the facing network's.
+  at::Tensor facing_vote_gain;  // (B,) FacingVoteGain at `facing` (after any turn) where
+                                // the vote check read the mesh (else undefined)
 };
 
 /// Facing is classified into yaw bins (a front/back ambiguity then shows as two peaks
@@ -203,6 +205,13 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// before sharing the module.
   void set_facing_vote_check(bool on) { facing_vote_check_ = on; }
 
+  /// Whether a transfer outside training may read its target turned round where the two
+  /// meshes' estimated facings may be a half turn apart and the result overlays the
+  /// target closer that way (pipeline/model/facing_overlay.h; AnalyzeWithNetwork's
+  /// transfers; on by default). Not part of the checkpoint. Set before sharing the module.
+  void set_facing_overlay_check(bool on) { facing_overlay_check_ = on; }
+  bool facing_overlay_check() const { return facing_overlay_check_ && !is_training(); }
+
   /// Whether transfers outside training take the twist of a joint above a hinge (hips,
   /// shoulders) or between two side joints (the chest) from the skeleton where it shows
   /// it (pipeline/kinematics/twist_references.h; on by default). Not part of the
@@ -246,6 +255,7 @@ class PoseTransferNetImpl : public torch::nn::Module {
   bool mirror_keypoints_ = false;
   int joint_placement_rounds_ = kDefaultJointPlacementRounds;
   bool facing_vote_check_ = true;
+  bool facing_overlay_check_ = true;
   bool skeleton_twist_ = true;
   const at::Tensor twist_references_;  // TwistReferences(tree_)
 

@@ -15,17 +15,6 @@
 namespace posetransfer::pipeline {
 namespace {
 
-// Summed bone lengths (B,) of joints (B, K, 3).
-at::Tensor SummedBoneLength(const KinematicTree& tree, const at::Tensor& joints) {
-  std::vector<int64_t> child, parent;
-  for (int j = 1; j < tree.num_joints(); ++j) {
-    child.push_back(j);
-    parent.push_back(tree.parents()[static_cast<size_t>(j)]);
-  }
-  const at::Tensor c = at::tensor(child, at::kLong), p = at::tensor(parent, at::kLong);
-  return (joints.index_select(1, c) - joints.index_select(1, p)).norm(2, -1).sum(-1);
-}
-
 // Rows of points (1, N, 3) at `index` (1, M): (1, M, 3).
 at::Tensor Gather(const at::Tensor& points, const at::Tensor& index) {
   return points.gather(1, index.unsqueeze(-1).expand({-1, -1, 3}));

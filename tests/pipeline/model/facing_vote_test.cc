@@ -76,10 +76,14 @@ TEST(FacingVote, AnalyzeTurnsExactlyWhereTheRuleSays) {
     const MeshAnalysis plain = net->Analyze(points, at::Tensor(), false);
     net->set_facing_vote_check(true);
     const MeshAnalysis checked = net->Analyze(points, at::Tensor(), false);
-    const bool turn =
-        TurnByVotes(plain.facing_logits, net->FacingVoteGain(points, plain.facing)).item<bool>();
+    const at::Tensor gain = net->FacingVoteGain(points, plain.facing);
+    const bool turn = TurnByVotes(plain.facing_logits, gain).item<bool>();
     const at::Tensor expected = turn ? -plain.facing : plain.facing;
     EXPECT_TRUE(at::allclose(checked.facing, expected, 1e-5, 1e-6)) << "seed " << seed;
+    // The gain the analysis keeps is at the facing it used.
+    EXPECT_FALSE(plain.facing_vote_gain.defined());
+    EXPECT_TRUE(at::allclose(checked.facing_vote_gain, turn ? -gain : gain, 1e-5, 1e-6))
+        << "seed " << seed;
     EXPECT_TRUE(at::allclose(checked.keypoints,
                              turn ? net->Analyze(points, expected, false).keypoints
                                   : plain.keypoints,
