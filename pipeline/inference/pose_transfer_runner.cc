@@ -11,7 +11,6 @@
 #include "pipeline/common/status_macros.h"
 #include "pipeline/geometry/surface_samples.h"
 #include "pipeline/inference/transfer_with_network.h"
-#include "pipeline/kinematics/forward_kinematics.h"
 #include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/model/facing_overlay.h"
 #include "pipeline/model/joint_placement.h"
@@ -129,11 +128,7 @@ bool TurnTargetByOverlay(PoseTransferNet& net, const MeshAnalysisHandle& source,
   if (!OverlayCheckPlausible(target.facing.probability, target.facing.opposite)) return false;
   turned = AnalyzeInputs(net, target.inputs, -target.analysis.facing, /*source=*/false, {});
   auto distance = [&](const MeshAnalysis& read) {
-    const double scale = (SummedBoneLength(net->tree(), read.keypoints) /
-                          SummedBoneLength(net->tree(), source.analysis.keypoints).clamp_min(1e-12))
-                             .item<double>();
-    return OverlayDistance(TransferPose(net, source.analysis, read, source.weights).refined,
-                           scale, read.points);
+    return PosedOverlayDistance(net, source.analysis, source.weights, read);
   };
   const at::Tensor& gain = target.analysis.facing_vote_gain;
   const double log_odds = HalfTurnLogOdds(target.facing.probability, target.facing.opposite,

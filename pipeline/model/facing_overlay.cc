@@ -7,7 +7,8 @@
 
 #include <ATen/ATen.h>
 
-#include "pipeline/model/pose_transfer_net.h"
+#include "pipeline/kinematics/forward_kinematics.h"
+#include "pipeline/model/transfer.h"
 
 namespace posetransfer::pipeline {
 namespace {
@@ -29,6 +30,15 @@ double OverlayDistance(const at::Tensor& posed, double posed_scale, const at::Te
   const at::Tensor d = at::cdist(a * (posed_scale / unit), b / unit).square();  // (N, M)
   return std::get<0>(d.min(1)).mean().item<double>() +
          std::get<0>(d.min(0)).mean().item<double>();
+}
+
+double PosedOverlayDistance(PoseTransferNet& net, const MeshAnalysis& source,
+                            const at::Tensor& source_weights, const MeshAnalysis& target) {
+  const double scale = (SummedBoneLength(net->tree(), target.keypoints) /
+                        SummedBoneLength(net->tree(), source.keypoints).clamp_min(1e-12))
+                           .item<double>();
+  return OverlayDistance(TransferPose(net, source, target, source_weights).refined, scale,
+                         target.points);
 }
 
 bool OverlayCheckPlausible(double probability, double opposite) {

@@ -14,6 +14,8 @@
 
 #include <ATen/core/Tensor.h>
 
+#include "pipeline/model/pose_transfer_net.h"
+
 namespace posetransfer::pipeline {
 
 /// Points of each set that OverlayDistance reads at most (evenly spaced in input order).
@@ -28,6 +30,13 @@ inline constexpr double kFacingOverlayWeight = 4.0;
 /// squared distance from each of up to kOverlayPoints of one to the nearest of the
 /// other's is summed both ways. `target` (1, M, 3). Unitless.
 double OverlayDistance(const at::Tensor& posed, double posed_scale, const at::Tensor& target);
+
+/// OverlayDistance of the source posed by a reading of the target (TransferPose, refined
+/// result, taking the target's orientation) to that reading's points, the result scaled by
+/// the ratio of the two skeletons' summed bone lengths. Analyses in their canonical frames;
+/// `source_weights` (1, N, K).
+double PosedOverlayDistance(PoseTransferNet& net, const MeshAnalysis& source,
+                            const at::Tensor& source_weights, const MeshAnalysis& target);
 
 /// Whether the check runs at all: of the facing network's probability near the target's
 /// facing and near its opposite (FacingReport::probability, ::opposite), the smaller is at

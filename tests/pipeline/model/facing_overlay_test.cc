@@ -13,13 +13,11 @@
 
 #include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/inference/transfer_with_network.h"
-#include "pipeline/kinematics/forward_kinematics.h"
 #include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/model/facing_overlay.h"
 #include "pipeline/model/joint_placement.h"
 #include "pipeline/model/model_repository.h"
 #include "pipeline/model/pose_transfer_net.h"
-#include "pipeline/model/transfer.h"
 #include "pipeline/skeleton/standard_trees.h"
 #include "tests/testing/unseen_characters.h"
 
@@ -109,11 +107,7 @@ TEST(FacingOverlay, TransferReadsTheTargetTurnedRoundExactlyWhereTheRuleSays) {
     const Reading estimate = Read(net, meshes[1].mesh, at::Tensor(), false);
     const Reading opposite = Read(net, meshes[1].mesh, -estimate.m.facing, false);
     auto distance = [&](const Reading& target) {
-      const double scale = (SummedBoneLength(net->tree(), target.m.keypoints) /
-                            SummedBoneLength(net->tree(), source.m.keypoints))
-                               .item<double>();
-      return OverlayDistance(TransferPose(net, source.m, target.m, weights).refined, scale,
-                             target.m.points);
+      return PosedOverlayDistance(net, source.m, weights, target.m);
     };
     const at::Tensor& gain = estimate.m.facing_vote_gain;
     const double log_odds = HalfTurnLogOdds(t->facing.probability, t->facing.opposite,
