@@ -772,11 +772,13 @@ class PoseTransferRunnerTest : public ::testing::Test {
     PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
     PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v,
                             PublishModelVersion(root, "h", net, "{}", "{}"));
-    PT_ASSERT_OK_AND_ASSIGN(runner, PoseTransferRunner::Load(v.directory, {.threads = 1}));
+    model_dir = v.directory;
+    PT_ASSERT_OK_AND_ASSIGN(runner, PoseTransferRunner::Load(model_dir, {.threads = 1}));
   }
   void TearDown() override { std::filesystem::remove_all(root); }
 
   const std::string root = TempDir("runner");
+  std::string model_dir;
   std::unique_ptr<PoseTransferRunner> runner;
   const synth::Character a = synth::BuildCharacter(Humanoid24Tree(), "a", 1);
   const synth::Character b = synth::BuildCharacter(Humanoid24Tree(), "b", 2);
@@ -820,8 +822,12 @@ TEST_F(PoseTransferRunnerTest, TargetAnalysisSkipsTheWeightsButNotTheResult) {
 }
 
 // A transfer may ask for the surface fit: the target keypoints it reports are the fitted
-// ones, the result changes, and steps out of range are refused before any work.
+// ones, the result changes, and steps out of range are refused before any work. The
+// overlay check is off: an untrained model's facing is a coin toss, and where the check
+// turns the target, the keypoints reported are those of its turned reading, not t's.
 TEST_F(PoseTransferRunnerTest, SurfaceFitMovesTheTargetKeypoints) {
+  PT_ASSERT_OK_AND_ASSIGN(
+      runner, PoseTransferRunner::Load(model_dir, {.threads = 1, .facing_overlay_check = false}));
   PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult s, runner->Analyze(a.train.mesh, {}));
   PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult t,
                           runner->Analyze(b.test.mesh, {}, AnalysisRole::kTarget));
