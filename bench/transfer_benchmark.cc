@@ -41,7 +41,8 @@ const Fixture* Load() {
     // POSETRANSFER_JOINT_PLACEMENT_ROUNDS=N: RunnerOptions::joint_placement_rounds;
     // POSETRANSFER_FACING_VOTE_CHECK=0: RunnerOptions::facing_vote_check off;
     // POSETRANSFER_SKELETON_TWIST=0: RunnerOptions::skeleton_twist off;
-    // POSETRANSFER_FACING_OVERLAY_CHECK=0: RunnerOptions::facing_overlay_check off.
+    // POSETRANSFER_FACING_OVERLAY_CHECK=0: RunnerOptions::facing_overlay_check off;
+    // POSETRANSFER_FIT_STEPS=N: RunnerOptions::fit_steps (the default transfers' surface fit).
     const bool mirror = std::getenv("POSETRANSFER_MIRROR_KEYPOINTS") != nullptr;
     const char* rounds_text = std::getenv("POSETRANSFER_JOINT_PLACEMENT_ROUNDS");
     const int rounds = rounds_text != nullptr ? std::atoi(rounds_text) : -1;
@@ -51,9 +52,12 @@ const Fixture* Load() {
     const bool twist = twist_text == nullptr || std::string(twist_text) != "0";
     const char* overlay_text = std::getenv("POSETRANSFER_FACING_OVERLAY_CHECK");
     const bool overlay = overlay_text == nullptr || std::string(overlay_text) != "0";
+    const char* fit_text = std::getenv("POSETRANSFER_FIT_STEPS");
+    const int fit_steps = fit_text != nullptr ? std::atoi(fit_text) : -1;
     std::fprintf(stderr,
-                 "transfer_benchmark: %s%s, joint placement rounds %d (-1: default)%s%s%s\n",
-                 model.c_str(), mirror ? ", mirror_keypoints" : "", rounds,
+                 "transfer_benchmark: %s%s, joint placement rounds %d, fit steps %d (-1: "
+                 "default)%s%s%s\n",
+                 model.c_str(), mirror ? ", mirror_keypoints" : "", rounds, fit_steps,
                  vote ? "" : ", no facing vote check", twist ? "" : ", no skeleton twist",
                  overlay ? "" : ", no facing overlay check");
     auto runner = PoseTransferRunner::Load(model, {.threads = 2,
@@ -61,7 +65,8 @@ const Fixture* Load() {
                                                    .joint_placement_rounds = rounds,
                                                    .facing_vote_check = vote,
                                                    .facing_overlay_check = overlay,
-                                                   .skeleton_twist = twist});
+                                                   .skeleton_twist = twist,
+                                                   .fit_steps = fit_steps});
     // The 6,710-vertex sample as both source and target.
     auto s = ReadMeshFile(root + "/samples/humanoid_tgt.obj");
     auto t = ReadMeshFile(root + "/samples/humanoid_tgt.obj");
@@ -127,7 +132,7 @@ void BM_TransferToAmbiguousTarget(benchmark::State& state) {
 }
 BENCHMARK(BM_TransferToAmbiguousTarget)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// Argument: TransferOptions::fit_steps (0: no surface fit).
+// Argument: TransferOptions::fit_steps (0: no surface fit; 1 is the default).
 void BM_TransferCachedSource(benchmark::State& state) {
   const Fixture* f = Load();
   auto s = f->runner->Analyze(f->source, {});
@@ -141,6 +146,8 @@ void BM_TransferCachedSource(benchmark::State& state) {
 BENCHMARK(BM_TransferCachedSource)
     ->ArgName("fit_steps")
     ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
     ->Arg(30)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

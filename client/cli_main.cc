@@ -31,9 +31,10 @@ ABSL_FLAG(std::string, source_forward, "",
 ABSL_FLAG(std::string, target_forward, "",
           "transfer, motion: axis the target (every target) faces, where it differs from --forward");
 ABSL_FLAG(bool, keep_orientation, false, "keep the source's global orientation");
-ABSL_FLAG(int32_t, fit_steps, 0,
-          "steps of the surface fit (0-200; 0: none): the target's keypoints are moved until the "
-          "result overlays the target; closer results, about 9 ms a step on the server (try 30)");
+ABSL_FLAG(int32_t, fit_steps, -1,
+          "steps of the surface fit (0-200; 0: none; -1: the server's default, 1 step): the "
+          "target's keypoints are moved until the result overlays the target; closer results, "
+          "about 10 ms a step on the server");
 ABSL_FLAG(std::string, weights, "", "also write the skinning weights: W.csv or W.npy (V x K)");
 ABSL_FLAG(std::string, preview, "", "also render source | target | result to this PNG");
 ABSL_FLAG(std::string, bvh, "", "motion: also write the transferred joint rotations as BVH");

@@ -24,7 +24,7 @@ struct CliOptions {
   // (--source_forward, --target_forward; each `forward` where not given).
   std::optional<pipeline::UpAxis> source_forward, target_forward;
   bool keep_orientation = false;           // keep the source's global orientation
-  int fit_steps = 0;                       // surface fit steps (server-side; 0 = none)
+  int fit_steps = -1;                      // surface fit steps (server-side; -1: its default)
   std::string out;                         // -o: output file (or folder for motion)
   std::string weights;                     // optional .csv / .npy of skinning weights
   std::string preview;                     // optional PNG: source | target | result

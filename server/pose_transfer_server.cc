@@ -26,7 +26,8 @@ absl::Status ServerOptions::Validate() const {
   if (worker_threads < 1) return absl::InvalidArgumentError("worker_threads < 1");
   if (queue_depth < 0) return absl::InvalidArgumentError("queue_depth < 0");
   if (poll_interval <= absl::ZeroDuration()) return absl::InvalidArgumentError("poll_interval <= 0");
-  return pipeline::ValidateRunnerOptions({.joint_placement_rounds = joint_placement_rounds});
+  return pipeline::ValidateRunnerOptions(
+      {.joint_placement_rounds = joint_placement_rounds, .fit_steps = fit_steps});
 }
 
 struct PoseTransferServer::Parts {
@@ -83,6 +84,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferServer>> PoseTransferServer::Start(
   runner.facing_vote_check = options.facing_vote_check;
   runner.facing_overlay_check = options.facing_overlay_check;
   runner.skeleton_twist = options.skeleton_twist;
+  runner.fit_steps = options.fit_steps;
   ModelManagerOptions m;
   m.root = options.model_root;
   m.policy = options.policy;

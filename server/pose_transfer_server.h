@@ -42,6 +42,9 @@ struct ServerOptions {
   bool facing_overlay_check = true;
   /// pipeline::RunnerOptions::skeleton_twist for every model.
   bool skeleton_twist = true;
+  /// pipeline::RunnerOptions::fit_steps for every model: the surface fit's steps for
+  /// requests that leave options.fit_steps unset (-1: the default).
+  int fit_steps = -1;
   /// Source analyses kept (0 disables the cache).
   size_t analysis_cache_entries = 64;
   /// "host:port" of /metrics, or "" for none.

@@ -170,7 +170,13 @@ absl::StatusOr<pipeline::TransferOptions> ReadTransferOptions(const v1::Transfer
                                                               const ServableHandle& model) {
   pipeline::TransferOptions options;
   options.keep_source_orientation = proto.keep_source_orientation();
-  options.fit_steps = proto.fit_steps();
+  if (proto.has_fit_steps() && proto.fit_steps() < 0) {
+    return WithField(absl::InvalidArgumentError(absl::StrCat(
+                         "surface fit steps ", proto.fit_steps(),
+                         ": give 0 (no fit) to 200, or leave it unset for the server's default")),
+                     "options.fit_steps");
+  }
+  options.fit_steps = proto.has_fit_steps() ? proto.fit_steps() : -1;
   if (absl::Status s = pipeline::ValidateTransferOptions(options, model.runner->tree());
       !s.ok()) {
     return WithField(s, "options.fit_steps");

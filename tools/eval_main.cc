@@ -69,9 +69,9 @@ ABSL_FLAG(bool, skeleton_twist, true,
           "With --model: the twist of hips, shoulders and the chest from the skeleton where "
           "it shows it (RunnerOptions::skeleton_twist; --noskeleton_twist: the twist network "
           "alone).");
-ABSL_FLAG(int32_t, fit_steps, 0,
+ABSL_FLAG(int32_t, fit_steps, -1,
           "With --method model: steps of the surface fit of each target's keypoints "
-          "(TransferOptions::fit_steps; 0: none).");
+          "(TransferOptions::fit_steps; 0: none; -1: the default, 1 for humanoid models).");
 ABSL_FLAG(std::string, forward, "",
           "With --method model: the axis every character faces (+z, ...); empty: estimated.");
 

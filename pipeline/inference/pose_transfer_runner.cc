@@ -1,5 +1,6 @@
 #include "pipeline/inference/pose_transfer_runner.h"
 
+#include <algorithm>
 #include <utility>
 
 #include <ATen/ATen.h>
@@ -24,12 +25,13 @@ namespace posetransfer::pipeline {
 class MeshAnalysisHandle {
  public:
   MeshAnalysisHandle(MeshAnalysis analysis, at::Tensor weights, CanonicalFrame frame,
-                     FacingReport facing, NetworkInputs inputs)
+                     FacingReport facing, NetworkInputs inputs, bool keypoints_given)
       : analysis(std::move(analysis)),
         weights(std::move(weights)),
         frame(std::move(frame)),
         facing(std::move(facing)),
-        inputs(std::move(inputs)) {}
+        inputs(std::move(inputs)),
+        keypoints_given(keypoints_given) {}
   const MeshAnalysis analysis;  // canonical frame, batch of one
   const at::Tensor weights;     // (1, N, K); undefined for AnalysisRole::kTarget
   const CanonicalFrame frame;
@@ -37,6 +39,7 @@ class MeshAnalysisHandle {
   // What the networks read (canonical frame), kept where the facing was estimated so
   // that a transfer can read the mesh turned round (the overlay check); else undefined.
   const NetworkInputs inputs;
+  const bool keypoints_given;  // the keypoints are the caller's, not detected
 };
 
 namespace {
@@ -77,10 +80,25 @@ auto CatchTorch(const char* what, F&& f) -> decltype(f()) {
 
 namespace {
 
-SurfaceFitOptions FitOptions(const TransferOptions& options) {
+// The surface fit of `steps` steps (-1, the default, is checked as 0).
+SurfaceFitOptions FitOptions(int steps) {
   SurfaceFitOptions fit;
-  fit.steps = options.fit_steps;
+  fit.steps = std::max(steps, 0);
   return fit;
+}
+
+// Whether models of skeleton `tree` take the surface fit. Measured: 30 steps took the
+// quadruped list from 14.95 to 52.61 (README).
+bool TakesSurfaceFit(const std::string& tree) { return tree == Humanoid24Tree().name(); }
+
+// The surface fit's steps in a transfer to `target`: those `options` ask for, else (-1)
+// the network's default where the model takes the fit and `target`'s keypoints were
+// detected.
+int FitSteps(const PoseTransferNet& net, const MeshAnalysisHandle& target,
+             const TransferOptions& options) {
+  if (options.fit_steps >= 0) return options.fit_steps;
+  if (!TakesSurfaceFit(net->tree().name()) || target.keypoints_given) return 0;
+  return net->default_fit_steps();
 }
 
 // The facing `m` was analysed with, in the mesh's frame (rows p_canonical = R p: a
@@ -139,9 +157,13 @@ bool TurnTargetByOverlay(PoseTransferNet& net, const MeshAnalysisHandle& source,
 }  // namespace
 
 absl::Status ValidateTransferOptions(const TransferOptions& options, const std::string& tree) {
-  PT_RETURN_IF_ERROR(FitOptions(options).Validate());
-  if (options.fit_steps > 0 && tree != Humanoid24Tree().name()) {
-    // Measured: 30 steps took the quadruped list from 14.95 to 52.61 (README).
+  if (options.fit_steps < -1) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "surface fit steps ", options.fit_steps, ": give 0 (no fit) to ", kMaxSurfaceFitSteps,
+        ", or -1 for the default"));
+  }
+  PT_RETURN_IF_ERROR(FitOptions(options.fit_steps).Validate());
+  if (options.fit_steps > 0 && !TakesSurfaceFit(tree)) {
     return absl::FailedPreconditionError(absl::StrCat(
         "the surface fit (fit_steps) makes ", tree,
         " results worse, so only humanoid models take it: ask without fit_steps"));
@@ -206,7 +228,7 @@ absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Me
     const bool estimated = out.facing.origin == FacingReport::Origin::kEstimated;
     out.analysis = std::make_shared<const MeshAnalysisHandle>(
         std::move(m), std::move(weights), std::move(frame), out.facing,
-        estimated ? in : NetworkInputs{});
+        estimated ? in : NetworkInputs{}, keypoints != nullptr);
     return out;
   });
 }
@@ -226,11 +248,11 @@ absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net,
     const bool turn = TurnTargetByOverlay(net, source, target, turned);
     const MeshAnalysis& read = turn ? turned : target.analysis;
     MeshAnalysis fitted = read;
-    if (options.fit_steps > 0) {
+    if (const int steps = FitSteps(net, target, options); steps > 0) {
       fitted.keypoints =
           FitTargetKeypoints(net->tree(), source.analysis, source.weights, read,
                              {options.keep_source_orientation, net->twist_references()},
-                             FitOptions(options));
+                             FitOptions(steps));
     }
     const TransferResult r = TransferPose(net, source.analysis, fitted, source.weights,
                                           options.keep_source_orientation);
@@ -291,6 +313,12 @@ absl::Status ValidateRunnerOptions(const RunnerOptions& options) {
                      ": give 0 (none) to ", kMaxJointPlacementRounds, ", or -1 for the default (",
                      kDefaultJointPlacementRounds, ")"));
   }
+  if (options.fit_steps < -1 || options.fit_steps > kMaxSurfaceFitSteps) {
+    return absl::InvalidArgumentError(absl::StrCat("fit_steps ", options.fit_steps,
+                                                   ": give 0 (none) to ", kMaxSurfaceFitSteps,
+                                                   ", or -1 for the default (",
+                                                   kDefaultSurfaceFitSteps, ")"));
+  }
   return absl::OkStatus();
 }
 
@@ -307,6 +335,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   if (options.joint_placement_rounds >= 0) {
     state->model.net->set_joint_placement_rounds(options.joint_placement_rounds);
   }
+  if (options.fit_steps >= 0) state->model.net->set_default_fit_steps(options.fit_steps);
   state->joint_names = state->model.net->tree().joint_names();
   state->joint_parents = state->model.net->tree().parents();
   at::set_num_threads(options.threads > 0 ? options.threads : UsableCpuCount());

@@ -54,10 +54,16 @@ struct RunnerOptions {
   /// where it shows it clearly (a bend of over about 24 degrees), not from the twist
   /// network alone (PoseTransferNetImpl::set_skeleton_twist, TwistReferences).
   bool skeleton_twist = true;
+  /// Steps of the surface fit (pipeline/model/surface_fit.h) in transfers that do not ask
+  /// for a number (TransferOptions::fit_steps = -1), by models that take the fit
+  /// (humanoid; others never fit): -1 = the default (kDefaultSurfaceFitSteps, 1), 0 =
+  /// none, at most kMaxSurfaceFitSteps (200). A target whose keypoints were given keeps
+  /// them unless the transfer asks for steps. The README has what a step gains and costs.
+  int fit_steps = -1;
 };
 
-/// InvalidArgument for options a runner cannot take (joint_placement_rounds out of range),
-/// naming the option.
+/// InvalidArgument for options a runner cannot take (joint_placement_rounds or fit_steps
+/// out of range), naming the option.
 absl::Status ValidateRunnerOptions(const RunnerOptions& options);
 
 struct TransferOptions {
@@ -65,14 +71,16 @@ struct TransferOptions {
   bool keep_source_orientation = false;
   /// Steps of the surface fit (0 = none, up to kMaxSurfaceFitSteps = 200; see
   /// pipeline/model/surface_fit.h): the target's keypoints are moved so that the result
-  /// overlays the target's surface. About 9 ms a step here; the README has what it gains.
-  /// Humanoid models only (see Transfer).
-  int fit_steps = 0;
+  /// overlays the target's surface. About 10 ms a step here; the README has what it
+  /// gains. -1: the runner's default (RunnerOptions::fit_steps). Humanoid models only:
+  /// others refuse a positive number (see Transfer) and take -1 as none.
+  int fit_steps = -1;
 };
 
 /// Whether a model of skeleton `tree` (e.g. "humanoid-24") takes `options`:
-/// InvalidArgument for fit_steps out of range, FailedPrecondition for fit_steps with a
-/// tree other than humanoid-24 (the fit makes quadruped results worse).
+/// InvalidArgument for fit_steps out of range (below -1 or over kMaxSurfaceFitSteps),
+/// FailedPrecondition for positive fit_steps with a tree other than humanoid-24 (the fit
+/// makes quadruped results worse).
 absl::Status ValidateTransferOptions(const TransferOptions& options, const std::string& tree);
 
 /// What an analysis is for. A source needs the per-point encoding and skinning weights;
@@ -120,7 +128,7 @@ struct RunnerResult {
   Vertices V;                // #V_source by 3, the source's frame, units and vertex order
   AttributeValues weights;   // #V_source by K, rows sum to 1
   /// K by 3, each mesh's frame. The target's are those the transfer used: after the
-  /// surface fit where TransferOptions::fit_steps asks for one.
+  /// surface fit where it made one (TransferOptions::fit_steps).
   Keypoints source_keypoints, target_keypoints, result_keypoints;
   /// Per-joint rotations L_j (local) and G_j (global), in the canonical +Y-up frame.
   std::vector<Eigen::Matrix3d> local_rotations, global_rotations;

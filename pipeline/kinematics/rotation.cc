@@ -88,6 +88,8 @@ at::Tensor SwingRotation(const at::Tensor& from, const at::Tensor& to) {
   const at::Tensor K = SkewMatrix(v);
   const at::Tensor closed =
       Eye3(a) + K + at::matmul(K, K) / denominator.unsqueeze(-1).unsqueeze(-1);
+  // Most calls have no pair near opposite: the second form (half the work) is skipped.
+  if (!opposite.any().item<bool>()) return closed;
 
   // Axis-angle form near the opposite direction; exactly opposite vectors have no
   // cross product, so a fixed perpendicular axis is used.

@@ -91,6 +91,10 @@ inline constexpr double kFacingMinConfidence = 0.5;
 /// Rounds of joint placement from skinning weights an analysis makes unless told otherwise
 /// (PoseTransferNetImpl::set_joint_placement_rounds).
 inline constexpr int kDefaultJointPlacementRounds = 2;
+/// Steps of the surface fit (pipeline/model/surface_fit.h) a transfer by a humanoid model
+/// makes unless told otherwise (PoseTransferNetImpl::set_default_fit_steps). One step
+/// gains on every list of the README and costs about 10 ms.
+inline constexpr int kDefaultSurfaceFitSteps = 1;
 /// The front/back check turns an estimated facing round when its logit is below this.
 inline constexpr double kFacingCheckThreshold = 0.0;
 /// The vote check (TurnByVotes): an estimated facing is turned round where
@@ -200,6 +204,13 @@ class PoseTransferNetImpl : public torch::nn::Module {
   void set_joint_placement_rounds(int rounds) { joint_placement_rounds_ = rounds; }
   int joint_placement_rounds() const { return joint_placement_rounds_; }
 
+  /// Steps of the surface fit for transfers that do not ask for a number
+  /// (TransferOptions::fit_steps = -1; AnalyzeWithNetwork's transfers), by models that
+  /// take the fit (the runner decides which). Not part of the checkpoint. Set before
+  /// sharing the module.
+  void set_default_fit_steps(int steps) { default_fit_steps_ = steps; }
+  int default_fit_steps() const { return default_fit_steps_; }
+
   /// Whether Analyze, outside training, turns an estimated facing round where the
   /// detector's votes say so (TurnByVotes; on by default). Not part of the checkpoint. Set
   /// before sharing the module.
@@ -254,6 +265,7 @@ class PoseTransferNetImpl : public torch::nn::Module {
   const std::vector<int64_t> mirror_;  // MirrorJoints(tree_)
   bool mirror_keypoints_ = false;
   int joint_placement_rounds_ = kDefaultJointPlacementRounds;
+  int default_fit_steps_ = kDefaultSurfaceFitSteps;
   bool facing_vote_check_ = true;
   bool facing_overlay_check_ = true;
   bool skeleton_twist_ = true;

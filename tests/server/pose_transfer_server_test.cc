@@ -182,26 +182,43 @@ TEST_F(ServerTest, TransferKeepsSourceVertexOrderAndFaces) {
   }
 }
 
-// What a BVH exporter relies on: G_p turns each source bone p -> j into the result's bone,
-// and L_j = G_parent^T G_j.
-// options.fit_steps reaches the runner: the fitted target keypoints differ from the
-// detected ones of the same request without it.
+// The largest difference between two answers' target keypoints.
+float LargestTargetKeypointMove(const v1::TransferResponse& a, const v1::TransferResponse& b) {
+  EXPECT_EQ(a.target_keypoints().positions_size(), b.target_keypoints().positions_size());
+  float moved = 0;
+  for (int i = 0; i < a.target_keypoints().positions_size(); ++i) {
+    moved = std::max(moved, std::abs(a.target_keypoints().positions(i) -
+                                     b.target_keypoints().positions(i)));
+  }
+  return moved;
+}
+
+// options.fit_steps reaches the runner: a fit moves the target keypoints from those of
+// the same request with 0 steps. Left unset, the server's default: 1 step (the runner's
+// default), or none where the operator set --fit_steps 0.
 TEST_F(ServerTest, FitStepsMoveTheTargetKeypoints) {
   Start();
   v1::TransferRequest request = Request(Body(2), Body(3));
-  v1::TransferResponse plain, fitted;
-  ASSERT_TRUE(Call(request, &plain).ok());
-  request.mutable_options()->set_fit_steps(5);
-  ASSERT_TRUE(Call(request, &fitted).ok());
-  ASSERT_EQ(fitted.target_keypoints().positions_size(), 24 * 3);
-  float moved = 0;
-  for (int i = 0; i < 24 * 3; ++i) {
-    moved = std::max(moved, std::abs(fitted.target_keypoints().positions(i) -
-                                     plain.target_keypoints().positions(i)));
+  v1::TransferResponse by_default, none, one, five;
+  ASSERT_TRUE(Call(request, &by_default).ok());
+  for (auto [steps, response] : {std::pair{0, &none}, {1, &one}, {5, &five}}) {
+    request.mutable_options()->set_fit_steps(steps);
+    ASSERT_TRUE(Call(request, response).ok()) << steps;
   }
-  EXPECT_GT(moved, 1e-5f);
+  ASSERT_EQ(five.target_keypoints().positions_size(), 24 * 3);
+  EXPECT_GT(LargestTargetKeypointMove(five, none), 1e-5f);
+  EXPECT_GT(LargestTargetKeypointMove(one, none), 1e-5f);
+  EXPECT_EQ(LargestTargetKeypointMove(by_default, one), 0.0f);
+  ServerOptions no_default_fit;
+  no_default_fit.fit_steps = 0;
+  Start(no_default_fit);  // replaces the server above
+  request.mutable_options()->clear_fit_steps();
+  ASSERT_TRUE(Call(request, &by_default).ok());
+  EXPECT_EQ(LargestTargetKeypointMove(by_default, none), 0.0f);
 }
 
+// What a BVH exporter relies on: G_p turns each source bone p -> j into the result's bone,
+// and L_j = G_parent^T G_j.
 TEST_F(ServerTest, RotationsPoseTheSourceSkeletonIntoTheResult) {
   Start();
   v1::TransferResponse response;
@@ -376,11 +393,13 @@ TEST_F(ServerTest, BadInputGetsTheRightCodeAndNamesTheField) {
   request.mutable_options()->mutable_output()->set_position_bits(3);
   EXPECT_EQ(BadField(Call(request, &response)), "options.output.position_bits");
   request = Request(Body(2), Body(2));
-  request.mutable_options()->set_fit_steps(100000);
-  s = Call(request, &response);
-  EXPECT_EQ(s.error_code(), grpc::INVALID_ARGUMENT);
-  EXPECT_EQ(BadField(s), "options.fit_steps");
-  EXPECT_THAT(s.error_message(), HasSubstr("0 (no fit) to 200"));
+  for (int steps : {100000, -1}) {
+    request.mutable_options()->set_fit_steps(steps);
+    s = Call(request, &response);
+    EXPECT_EQ(s.error_code(), grpc::INVALID_ARGUMENT);
+    EXPECT_EQ(BadField(s), "options.fit_steps");
+    EXPECT_THAT(s.error_message(), HasSubstr("0 (no fit) to 200"));
+  }
 
   request = Request(Body(2), Body(2));
   request.mutable_model()->set_name("dragon");

@@ -85,7 +85,8 @@ Keypoints ClientKeypoints(const Reading& r) {
 // Untrained networks (seeded), whose facing network finds every yaw about as likely, so
 // every pair is checked: a transfer reads its target turned round exactly where
 // TurnByOverlay says so for the two readings' results, and then transfers from the
-// turned reading and reports its facing. Both outcomes occur among the seeds.
+// turned reading and reports its facing. Both outcomes occur among the seeds. The
+// transfers make no surface fit, so the target keypoints they report are a reading's.
 TEST(FacingOverlay, TransferReadsTheTargetTurnedRoundExactlyWhereTheRuleSays) {
   const std::vector<testing::UnseenMesh> meshes =
       testing::UnseenPosedMeshes(Humanoid24Tree(), 2, 1, /*first_seed=*/970, /*pose_seed=*/9);
@@ -113,7 +114,9 @@ TEST(FacingOverlay, TransferReadsTheTargetTurnedRoundExactlyWhereTheRuleSays) {
     const double log_odds = HalfTurnLogOdds(t->facing.probability, t->facing.opposite,
                                             gain.defined() ? gain.item<double>() : 0.0);
     const bool turn = TurnByOverlay(log_odds, distance(estimate), distance(opposite));
-    const absl::StatusOr<RunnerResult> r = TransferWithNetwork(net, *s->analysis, *t->analysis, {});
+    const TransferOptions no_fit{.fit_steps = 0};
+    const absl::StatusOr<RunnerResult> r =
+        TransferWithNetwork(net, *s->analysis, *t->analysis, no_fit);
     ASSERT_TRUE(r.ok()) << r.status();
     EXPECT_TRUE(r->target_keypoints.isApprox(ClientKeypoints(turn ? opposite : estimate), 1e-5))
         << "seed " << seed;
@@ -124,7 +127,7 @@ TEST(FacingOverlay, TransferReadsTheTargetTurnedRoundExactlyWhereTheRuleSays) {
     // Without the check: the estimate.
     net->set_facing_overlay_check(false);
     const absl::StatusOr<RunnerResult> plain =
-        TransferWithNetwork(net, *s->analysis, *t->analysis, {});
+        TransferWithNetwork(net, *s->analysis, *t->analysis, no_fit);
     ASSERT_TRUE(plain.ok()) << plain.status();
     EXPECT_TRUE(plain->target_keypoints.isApprox(ClientKeypoints(estimate), 1e-5));
     EXPECT_EQ(plain->target_facing.forward, t->facing.forward);

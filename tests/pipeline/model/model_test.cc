@@ -822,29 +822,63 @@ TEST_F(PoseTransferRunnerTest, TargetAnalysisSkipsTheWeightsButNotTheResult) {
 }
 
 // A transfer may ask for the surface fit: the target keypoints it reports are the fitted
-// ones, the result changes, and steps out of range are refused before any work. The
-// overlay check is off: an untrained model's facing is a coin toss, and where the check
-// turns the target, the keypoints reported are those of its turned reading, not t's.
+// ones, the result changes, and steps out of range (below -1, the default) are refused
+// before any work. The overlay check is off: an untrained model's facing is a coin toss,
+// and where the check turns the target, the keypoints reported are those of its turned
+// reading, not t's.
 TEST_F(PoseTransferRunnerTest, SurfaceFitMovesTheTargetKeypoints) {
   PT_ASSERT_OK_AND_ASSIGN(
       runner, PoseTransferRunner::Load(model_dir, {.threads = 1, .facing_overlay_check = false}));
   PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult s, runner->Analyze(a.train.mesh, {}));
   PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult t,
                           runner->Analyze(b.test.mesh, {}, AnalysisRole::kTarget));
-  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult plain, runner->Transfer(*s.analysis, *t.analysis, {}));
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult plain,
+                          runner->Transfer(*s.analysis, *t.analysis, {.fit_steps = 0}));
   PT_ASSERT_OK_AND_ASSIGN(const RunnerResult fitted,
                           runner->Transfer(*s.analysis, *t.analysis, {.fit_steps = 5}));
   EXPECT_TRUE(plain.target_keypoints.isApprox(t.keypoints));
   EXPECT_GT((fitted.target_keypoints - t.keypoints).cwiseAbs().maxCoeff(), 1e-4);
   EXPECT_GT((fitted.V - plain.V).cwiseAbs().maxCoeff(), 1e-5f);
   EXPECT_TRUE(fitted.V.allFinite());
-  for (int steps : {-1, kMaxSurfaceFitSteps + 1}) {
+  for (int steps : {-2, kMaxSurfaceFitSteps + 1}) {
     EXPECT_THAT(runner->Transfer(*s.analysis, *t.analysis, {.fit_steps = steps}),
                 StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("steps")));
   }
 }
 
-// The surface fit makes quadruped results worse, so a quadruped model refuses it.
+// A transfer that does not say how many steps (-1) makes the runner's default fit: the
+// same as asking for kDefaultSurfaceFitSteps, unless the runner was loaded with another
+// default (RunnerOptions::fit_steps; 0: none). Defaults out of range are refused.
+TEST_F(PoseTransferRunnerTest, TransferWithoutStepsMakesTheRunnersDefaultFit) {
+  const auto transfer = [&](const PoseTransferRunner& r, int steps) {
+    absl::StatusOr<AnalysisResult> s = r.Analyze(a.train.mesh, {});
+    absl::StatusOr<AnalysisResult> t = r.Analyze(b.test.mesh, {}, AnalysisRole::kTarget);
+    EXPECT_TRUE(s.ok() && t.ok());
+    return r.Transfer(*s->analysis, *t->analysis, {.fit_steps = steps});
+  };
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult by_default, transfer(*runner, -1));
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult one, transfer(*runner, kDefaultSurfaceFitSteps));
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult none, transfer(*runner, 0));
+  EXPECT_TRUE(by_default.target_keypoints.isApprox(one.target_keypoints, 1e-12));
+  EXPECT_TRUE(by_default.V.isApprox(one.V, 1e-6f));
+  EXPECT_GT((by_default.target_keypoints - none.target_keypoints).cwiseAbs().maxCoeff(), 1e-5);
+  for (int steps : {0, 3}) {
+    PT_ASSERT_OK_AND_ASSIGN(
+        const std::unique_ptr<PoseTransferRunner> other,
+        PoseTransferRunner::Load(model_dir, {.threads = 1, .fit_steps = steps}));
+    PT_ASSERT_OK_AND_ASSIGN(const RunnerResult other_default, transfer(*other, -1));
+    PT_ASSERT_OK_AND_ASSIGN(const RunnerResult asked, transfer(*runner, steps));
+    EXPECT_TRUE(other_default.target_keypoints.isApprox(asked.target_keypoints, 1e-12))
+        << steps;
+  }
+  for (int steps : {-2, kMaxSurfaceFitSteps + 1}) {
+    EXPECT_THAT(PoseTransferRunner::Load(model_dir, {.fit_steps = steps}),
+                StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("fit_steps")));
+  }
+}
+
+// The surface fit makes quadruped results worse, so a quadruped model refuses it and
+// makes none by default.
 TEST(PoseTransferRunner, QuadrupedModelRefusesTheSurfaceFit) {
   const std::string root = TempDir("quadruped_runner");
   PoseTransferNet net(Quadruped26Tree(), PoseTransferNetOptions{16, 32, 32});
@@ -852,7 +886,12 @@ TEST(PoseTransferRunner, QuadrupedModelRefusesTheSurfaceFit) {
   PT_ASSERT_OK_AND_ASSIGN(const std::unique_ptr<PoseTransferRunner> runner,
                           PoseTransferRunner::Load(v.directory, {.threads = 1}));
   const synth::Character q = synth::BuildCharacter(Quadruped26Tree(), "q", 3);
-  EXPECT_TRUE(runner->Transfer(q.train.mesh, q.train.mesh, {}).ok());
+  // By default it makes no fit.
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult by_default,
+                          runner->Transfer(q.train.mesh, q.train.mesh, {}));
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult none,
+                          runner->Transfer(q.train.mesh, q.train.mesh, {.fit_steps = 0}));
+  EXPECT_TRUE(by_default.target_keypoints.isApprox(none.target_keypoints, 1e-12));
   EXPECT_THAT(runner->Transfer(q.train.mesh, q.train.mesh, {.fit_steps = 5}),
               StatusIs(absl::StatusCode::kFailedPrecondition, ::testing::HasSubstr("humanoid")));
   std::filesystem::remove_all(root);
@@ -895,7 +934,8 @@ TEST(PoseTransferRunner, SkeletonTwistIsASettingOutsideTraining) {
 
 // Joints a client knows (its rig's) replace the detected ones: the analysis returns them,
 // and a mesh transferred onto itself, both given the same joints, keeps them (identity
-// rotations). Anything but K finite rows is refused.
+// rotations; the default surface fit leaves given keypoints alone). Anything but K finite
+// rows is refused.
 TEST_F(PoseTransferRunnerTest, GivenKeypointsReplaceTheDetectedOnes) {
   Keypoints joints = a.rest_joints;
   joints.col(0).array() += 0.01;
@@ -908,6 +948,8 @@ TEST_F(PoseTransferRunnerTest, GivenKeypointsReplaceTheDetectedOnes) {
   EXPECT_LT((s.keypoints - joints).cwiseAbs().maxCoeff(), 1e-5);
   EXPECT_LT((t.keypoints - joints).cwiseAbs().maxCoeff(), 1e-5);
   PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r, runner->Transfer(*s.analysis, *t.analysis, {}));
+  // The default surface fit leaves given target keypoints as they are.
+  EXPECT_LT((r.target_keypoints - joints).cwiseAbs().maxCoeff(), 1e-5);
   EXPECT_LT((r.result_keypoints - joints).cwiseAbs().maxCoeff(), 1e-4);
   for (const Eigen::Matrix3d& L : r.local_rotations) {
     EXPECT_LT((L - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-4);
