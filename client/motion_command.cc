@@ -92,7 +92,7 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
     return Fail(kFile, absl::StrCat(args[0], ": ", s.message()));
   }
   request.mutable_options()->set_keep_source_orientation(o.keep_orientation);
-  if (o.fit_steps >= 0) request.mutable_options()->set_fit_steps(o.fit_steps);
+  if (o.fit_steps != -1) request.mutable_options()->set_fit_steps(o.fit_steps);
   BvhRecorder bvh{pipeline::UpAxisToYUp(o.up)};
   std::optional<pipeline::AttributeValues> weights;  // dense, for the rig of new glTF frames
   const int total = static_cast<int>(poses->size());

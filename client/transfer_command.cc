@@ -38,7 +38,7 @@ int RunTransfer(const CliOptions& o, const std::vector<std::string>& args) {
     return Fail(kFile, absl::StrCat(args[1], ": ", s.message()));
   }
   request.mutable_options()->set_keep_source_orientation(o.keep_orientation);
-  if (o.fit_steps >= 0) request.mutable_options()->set_fit_steps(o.fit_steps);
+  if (o.fit_steps != -1) request.mutable_options()->set_fit_steps(o.fit_steps);
   if (!o.weights.empty()) {
     request.mutable_options()->mutable_output()->set_weights_format(v1::WEIGHTS_FORMAT_DENSE);
   }

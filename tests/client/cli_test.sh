@@ -130,6 +130,9 @@ expect_code 3 cli analyze "$work/bad.glb" -o "$work/x.glb"
 expect_code 3 cli motion "$src" "$work/no_such_folder" -o "$work/m3"
 expect_code 4 cli transfer "$src" "$tgt" -o "$work/x.obj" --model dragon
 grep -q "field model" "$work/err.txt"
+# Only -1 means the server's default: another negative count reaches the server, which refuses it.
+expect_code 4 cli transfer "$src" "$tgt" -o "$work/x.obj" --fit_steps -5
+grep -q "options.fit_steps" "$work/err.txt"
 expect_code 4 cli analyze "$src" -o "$work/x.glb" --model humanoid --version 99
 expect_code 5 "$bin/posetransfer" --server 127.0.0.1:1 --deadline 2 models
 stop_server
