@@ -1,6 +1,5 @@
 #include "pipeline/inference/pose_transfer_runner.h"
 
-#include <algorithm>
 #include <utility>
 
 #include <ATen/ATen.h>
@@ -80,11 +79,19 @@ auto CatchTorch(const char* what, F&& f) -> decltype(f()) {
 
 namespace {
 
-// The surface fit of `steps` steps (-1, the default, is checked as 0).
+// The surface fit of `steps` steps.
 SurfaceFitOptions FitOptions(int steps) {
   SurfaceFitOptions fit;
-  fit.steps = std::max(steps, 0);
+  fit.steps = steps;
   return fit;
+}
+
+// InvalidArgument naming `what` unless -1 (the default) <= steps <= kMaxSurfaceFitSteps.
+absl::Status ValidateFitSteps(const char* what, int steps) {
+  if (steps >= -1 && steps <= kMaxSurfaceFitSteps) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat(what, " ", steps, ": give 0 (no fit) to ",
+                                                 kMaxSurfaceFitSteps, ", or -1 for the default (",
+                                                 kDefaultSurfaceFitSteps, ")"));
 }
 
 // Whether models of skeleton `tree` take the surface fit. Measured: 30 steps took the
@@ -157,12 +164,7 @@ bool TurnTargetByOverlay(PoseTransferNet& net, const MeshAnalysisHandle& source,
 }  // namespace
 
 absl::Status ValidateTransferOptions(const TransferOptions& options, const std::string& tree) {
-  if (options.fit_steps < -1) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "surface fit steps ", options.fit_steps, ": give 0 (no fit) to ", kMaxSurfaceFitSteps,
-        ", or -1 for the default"));
-  }
-  PT_RETURN_IF_ERROR(FitOptions(options.fit_steps).Validate());
+  PT_RETURN_IF_ERROR(ValidateFitSteps("surface fit steps", options.fit_steps));
   if (options.fit_steps > 0 && !TakesSurfaceFit(tree)) {
     return absl::FailedPreconditionError(absl::StrCat(
         "the surface fit (fit_steps) makes ", tree,
@@ -313,13 +315,7 @@ absl::Status ValidateRunnerOptions(const RunnerOptions& options) {
                      ": give 0 (none) to ", kMaxJointPlacementRounds, ", or -1 for the default (",
                      kDefaultJointPlacementRounds, ")"));
   }
-  if (options.fit_steps < -1 || options.fit_steps > kMaxSurfaceFitSteps) {
-    return absl::InvalidArgumentError(absl::StrCat("fit_steps ", options.fit_steps,
-                                                   ": give 0 (none) to ", kMaxSurfaceFitSteps,
-                                                   ", or -1 for the default (",
-                                                   kDefaultSurfaceFitSteps, ")"));
-  }
-  return absl::OkStatus();
+  return ValidateFitSteps("fit_steps", options.fit_steps);
 }
 
 absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
