@@ -170,7 +170,8 @@ absl::StatusOr<pipeline::TransferOptions> ReadTransferOptions(const v1::Transfer
                                                               const ServableHandle& model) {
   pipeline::TransferOptions options;
   options.keep_source_orientation = proto.keep_source_orientation();
-  if (proto.has_fit_steps() && proto.fit_steps() < 0) {
+  // The API's range (the runner also takes -1, which the API spells as unset).
+  if (proto.has_fit_steps() && (proto.fit_steps() < 0 || proto.fit_steps() > 200)) {
     return WithField(absl::InvalidArgumentError(absl::StrCat(
                          "surface fit steps ", proto.fit_steps(),
                          ": give 0 (no fit) to 200, or leave it unset for the server's default")),
