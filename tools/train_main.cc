@@ -87,6 +87,10 @@ ABSL_FLAG(double, spike_factor, -1,
 ABSL_FLAG(double, skin_weight, -1, "Override the skinning loss weight (ablations: 0).");
 ABSL_FLAG(double, cycle_weight, -1, "Override the cycle loss weight (ablations: 0).");
 ABSL_FLAG(double, self_weight, -1, "Override the self-reconstruction loss weight.");
+ABSL_FLAG(double, labelled_self_weight, -1,
+          "Weight of the self-reconstruction term made from the labelled keypoints (trains "
+          "the skinning, twist and refinement networks without the detector's errors; the "
+          "presets: 0).");
 ABSL_FLAG(double, facing_weight, -1,
           "Override the facing loss weight (0 in a fine-tune with --init_from: the facing "
           "network stays as it was, but for AdamW's weight decay).");
@@ -190,6 +194,7 @@ int main(int argc, char** argv) {
   for (auto [flag, value] : {std::pair{&FLAGS_skin_weight, &config->loss.skin},
                              {&FLAGS_cycle_weight, &config->loss.cycle},
                              {&FLAGS_self_weight, &config->loss.self},
+                             {&FLAGS_labelled_self_weight, &config->loss.labelled_self},
                              {&FLAGS_facing_weight, &config->loss.facing},
                              {&FLAGS_learning_rate, &config->learning_rate},
                              {&FLAGS_whole_learning_rate, &config->whole_learning_rate},

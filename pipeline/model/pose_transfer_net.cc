@@ -441,10 +441,15 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
     m.keypoints = at::matmul(detected, to_input);
     if (coarse.defined()) m.coarse_keypoints = at::matmul(coarse, to_input);
   }
-  const at::Tensor relative = (m.keypoints - m.keypoints.select(1, 0).unsqueeze(1)).flatten(1);
-  m.twist = twist_head_->forward(at::cat({in.global, relative}, -1))
-                .view({points.size(0), tree_.num_joints(), 2});
+  m.twist_global = in.global;
+  m.twist = Twist(m.twist_global, m.keypoints);
   return m;
+}
+
+at::Tensor PoseTransferNetImpl::Twist(const at::Tensor& global, const at::Tensor& keypoints) {
+  const at::Tensor relative = (keypoints - keypoints.select(1, 0).unsqueeze(1)).flatten(1);
+  return twist_head_->forward(at::cat({global, relative}, -1))
+      .view({keypoints.size(0), tree_.num_joints(), 2});
 }
 
 at::Tensor PoseTransferNetImpl::VoteEntropy(const KeypointInputs& in) {

@@ -63,6 +63,7 @@ struct MeshAnalysis {
   at::Tensor coarse_keypoints;  // (B, K, 3) the first stage's, where keypoint_refinement
                                 // (else undefined)
   at::Tensor twist;      // (B, K, 2) (cos, sin) of each joint's twist from the reference
+  at::Tensor twist_global;  // (B, global_width) the global feature `twist` was read from
   at::Tensor facing;         // (B, 2) predicted (cos, sin) of the facing yaw about +Y
   at::Tensor facing_logits;  // (B, kFacingBins) scores of yaw bins (bin b centred at
                              // -pi + (b + 0.5) * 2 pi / kFacingBins)
@@ -179,6 +180,11 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// Skinning network F^S: weights (B, N, K), rows summing to 1 (softmax), column k for
   /// bone k (joint k -> its primary child).
   at::Tensor Skin(const MeshAnalysis& mesh);
+
+  /// Twist network: (cos, sin) of each joint's twist (B, K, 2) from a mesh's global
+  /// feature (B, global_width; MeshAnalysis::twist_global) and its keypoints (B, K, 3), as
+  /// Analyze sets MeshAnalysis::twist.
+  at::Tensor Twist(const at::Tensor& global, const at::Tensor& keypoints);
 
   /// `mesh` restricted to the kPooledPoints of its points (evenly spaced in input order)
   /// that its global feature pools: their per-point encoding (computed here where `mesh`

@@ -46,8 +46,8 @@ StepLosses ComputeFacingLosses(PoseTransferNet& net, const TrainingBatch& batch)
                                                  FacingBin(FacingFromJoints(net->tree(), batch.keypoints[r]))) /
                               4;
   }
-  l.keypoint = l.coarse_keypoint = l.skin = l.cycle = l.self = l.edge = l.facing_check =
-      at::zeros_like(l.facing);
+  l.keypoint = l.coarse_keypoint = l.skin = l.cycle = l.self = l.labelled_self = l.edge =
+      l.facing_check = at::zeros_like(l.facing);
   l.total = l.facing;
   return l;
 }
@@ -101,7 +101,7 @@ void AnalyzeLabelled(PoseTransferNet& net, const TrainingBatch& batch, const Los
         .mean();
   };
   l.skin = 0.5 * (skin_error(0, skin_a) + skin_error(3, skin_d));
-  l.cycle = l.self = l.edge = at::zeros_like(l.facing);
+  l.cycle = l.self = l.labelled_self = l.edge = at::zeros_like(l.facing);
 }
 
 }  // namespace
@@ -138,9 +138,25 @@ StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
   l.cycle = (CenteredSquaredError(ToWorld(batch, D, cycle.refined), batch.world[C]) /
              batch.scale[C].square().view({-1}))
                 .mean();
-  l.self = (CenteredSquaredError(ToWorld(batch, A, self.refined), batch.world[B]) /
+  // Per mesh of B, relative to its squared extent, then averaged (as the cycle term).
+  auto error_to_b = [&](const at::Tensor& refined) {
+    return (CenteredSquaredError(ToWorld(batch, A, refined), batch.world[B]) /
             batch.scale[B].square().view({-1}))
-               .mean();
+        .mean();
+  };
+  l.self = error_to_b(self.refined);
+  l.labelled_self = at::zeros_like(l.self);
+  if (weights.labelled_self > 0) {
+    // The same transfer from the labels, twists and A's weights read from them too: no
+    // gradient of it reaches the detector or the facing network.
+    MeshAnalysis labelled_a = analysis[A], labelled_b = analysis[B];
+    for (MeshAnalysis* m : {&labelled_a, &labelled_b}) {
+      const int role = m == &labelled_a ? A : B;
+      m->keypoints = batch.keypoints[role];
+      m->twist = net->Twist(analysis[role].twist_global.detach(), m->keypoints);
+    }
+    l.labelled_self = error_to_b(TransferPose(net, labelled_a, labelled_b, at::Tensor()).refined);
+  }
 
   const at::Tensor knn_a = NearestNeighbours(batch.points[A], 8);
   const at::Tensor knn_d = NearestNeighbours(batch.points[D], 8);
@@ -152,7 +168,8 @@ StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
            3;
   l.total = weights.keypoint * (l.keypoint + l.coarse_keypoint) + weights.skin * l.skin +
             weights.cycle * l.cycle +
-            weights.self * l.self + weights.edge * l.edge + weights.facing * l.facing +
+            weights.self * l.self + weights.labelled_self * l.labelled_self +
+            weights.edge * l.edge + weights.facing * l.facing +
             weights.facing_check * l.facing_check;
   return l;
 }

@@ -15,6 +15,11 @@ struct LossWeights {
   double skin = 0.4;
   double cycle = 1.0;
   double self = 1.0;
+  /// The self term again with the labelled keypoints of A and B in place of the detected
+  /// ones (A's weights skinned from its labels): the skinning, twist and refinement
+  /// networks learn the identity's own other pose without the detector's errors, which
+  /// the plain self term lets them compensate. 0 (the presets) leaves it out.
+  double labelled_self = 0.0;
   double edge = 0.0005;
   /// Cross-entropy of the facing bins against the facing of the labelled keypoints.
   double facing = 0.1;
@@ -31,6 +36,8 @@ struct LossWeights {
 
 struct StepLosses {
   at::Tensor total, keypoint, skin, cycle, self, edge, facing;
+  /// The self term with labelled keypoints (zero where LossWeights::labelled_self is 0).
+  at::Tensor labelled_self;
   /// The front/back check's cross-entropy (zero without a check).
   at::Tensor facing_check;
   /// The first detector stage's keypoint error, where the net refines its keypoints (else
@@ -48,14 +55,15 @@ at::Tensor GmmPseudoLabels(const KinematicTree& tree, const at::Tensor& points,
 /// each is centred on its centroid (a smooth PMD per mesh).
 at::Tensor CenteredSquaredError(const at::Tensor& a, const at::Tensor& b);
 
-/// Runs the three transfers (main F(A, C), cycle F(D, F(A, C)) ~ C, self F(A, B) ~ B)
-/// and combines the losses. Only labels and same-identity meshes are compared.
+/// Runs the three transfers (main F(A, C), cycle F(D, F(A, C)) ~ C, self F(A, B) ~ B;
+/// and F(A, B) ~ B from the labelled keypoints where weights.labelled_self > 0) and
+/// combines the losses. Only labels and same-identity meshes are compared.
 StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
                          const LossWeights& weights);
 
 /// The label phase: the `keypoint`, `skin`, `facing` and `facing_check` terms of
 /// ComputeLosses (the detector aligned by the jittered labelled facing); no transfer is
-/// run, the cycle, self and edge terms are zero.
+/// run, the cycle, self, labelled self and edge terms are zero.
 StepLosses ComputeLabelLosses(PoseTransferNet& net, const TrainingBatch& batch,
                               const LossWeights& weights);
 

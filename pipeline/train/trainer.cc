@@ -152,6 +152,9 @@ absl::Status TrainConfig::Validate() const {
   if (augment.extra_share >= 0 && extra_data.empty()) {
     return absl::InvalidArgumentError("extra_share needs extra_data (the roots it draws from)");
   }
+  if (!(loss.labelled_self >= 0) || !std::isfinite(loss.labelled_self)) {
+    return absl::InvalidArgumentError("labelled_self_weight must be finite and not negative");
+  }
   if (min_points != 0 && (min_points < 16 || min_points > points)) {
     return absl::InvalidArgumentError("min_points must be 0 or in [16, points]");
   }
@@ -209,6 +212,7 @@ std::string TrainConfig::ToJson() const {
     j["augment"]["max_pitch_degrees"] = augment.max_pitch_degrees;
   }
   if (augment.extra_share >= 0) j["augment"]["extra_share"] = augment.extra_share;
+  if (loss.labelled_self > 0) j["loss"]["labelled_self"] = loss.labelled_self;
   if (net.keypoint_refinement) j["network"]["keypoint_refinement"] = true;
   if (net.facing_check) {
     j["network"]["facing_check"] = true;
@@ -309,6 +313,7 @@ std::string TrainCommand(const TrainConfig& config) {
   add("skin_weight", config.loss.skin, preset->loss.skin);
   add("cycle_weight", config.loss.cycle, preset->loss.cycle);
   add("self_weight", config.loss.self, preset->loss.self);
+  add("labelled_self_weight", config.loss.labelled_self, preset->loss.labelled_self);
   add("facing_weight", config.loss.facing, preset->loss.facing);
   return command;
 }
@@ -512,7 +517,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   const std::string csv_path = config.work_dir + "/log.csv";
   std::ofstream csv;
   if (lead) csv.open(csv_path, step == 0 ? std::ios::trunc : std::ios::app);
-  if (lead && step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,coarse_keypoint,grad_norm,skipped,lr,steps_per_s,val_pmd,facing_check\n";
+  if (lead && step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,coarse_keypoint,grad_norm,skipped,lr,steps_per_s,val_pmd,facing_check,labelled_self\n";
   const std::string list = config.species;
   double last_val = -1;
   auto start = std::chrono::steady_clock::now();
@@ -571,16 +576,18 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
       const double values[] = {l.total.item<double>(), l.keypoint.item<double>(), l.skin.item<double>(),
                                l.cycle.item<double>(), l.self.item<double>(), l.edge.item<double>(),
                                l.facing.item<double>(), l.coarse_keypoint.item<double>(),
-                               l.facing_check.item<double>()};
-      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%d,%.3g,%.3f,%s,%.6g\n", step,
+                               l.facing_check.item<double>(), l.labelled_self.item<double>()};
+      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%d,%.3g,%.3f,%s,%.6g,%.6g\n", step,
                              values[0], values[1], values[2], values[3], values[4], values[5],
                              values[6], values[7], grad_norm, skipped, lr, rate,
-                             last_val >= 0 ? absl::StrFormat("%.3f", last_val) : "", values[8])
+                             last_val >= 0 ? absl::StrFormat("%.3f", last_val) : "", values[8],
+                             values[9])
           << std::flush;
       skipped = 0;
       say(absl::StrFormat(
-          "step %d/%d  loss %.4g (kp %.3g skin %.3g cycle %.3g self %.3g facing %.3g%s)  grad %.3g  %.2f steps/s  ETA %.0f s%s",
-          step, total_steps, values[0], values[1], values[2], values[3], values[4], values[6],
+          "step %d/%d  loss %.4g (kp %.3g skin %.3g cycle %.3g self %.3g%s facing %.3g%s)  grad %.3g  %.2f steps/s  ETA %.0f s%s",
+          step, total_steps, values[0], values[1], values[2], values[3], values[4],
+          config.loss.labelled_self > 0 ? absl::StrFormat(" labelled %.3g", values[9]) : "", values[6],
           config.net.facing_check ? absl::StrFormat(" check %.3g", values[8]) : "", grad_norm, rate, eta,
           last_val >= 0 ? absl::StrFormat("  val PMD %.2f", last_val) : ""));
     }

@@ -8,6 +8,8 @@
 #include <map>
 #include <numeric>
 #include <random>
+#include <set>
+#include <string>
 
 #include <ATen/ATen.h>
 #include <gmock/gmock.h>
@@ -305,6 +307,40 @@ TEST(Losses, GradientsReachEveryNetwork) {
     ASSERT_TRUE(p.value().grad().defined()) << p.key();
   }
   for (const auto& [name, norm] : GradientPerModule(net)) EXPECT_GT(norm, 0.0) << name;
+}
+
+// The self term from the labelled keypoints joins the total with its weight (0 by
+// default: then it is zero) and trains what follows the keypoints (skinning, twist,
+// refinement and their encoder), never the detector or the facing network.
+TEST(Losses, LabelledSelfTermTrainsWhatFollowsTheKeypointsOnly) {
+  const TrainingSet set = SmallTrainingSet();
+  std::mt19937_64 rng(3);
+  const TrainingBatch batch = SampleBatch(set, 2, 128, {}, rng);
+  PoseTransferNetOptions options{16, 32, 32};
+  options.keypoint_refinement = true;
+  options.facing_check = true;
+  PoseTransferNet net(Humanoid24Tree(), options);
+  const StepLosses plain = ComputeLosses(net, batch, {});
+  EXPECT_EQ(plain.labelled_self.item<double>(), 0.0);
+  LossWeights weights;
+  weights.labelled_self = 3.0;
+  const StepLosses l = ComputeLosses(net, batch, weights);
+  const double labelled = l.labelled_self.item<double>();
+  ASSERT_TRUE(std::isfinite(labelled));
+  EXPECT_GT(labelled, 0.0);
+  EXPECT_NEAR(l.total.item<double>(), plain.total.item<double>() + 3.0 * labelled,
+              1e-5 * plain.total.item<double>());
+  EXPECT_NEAR(l.self.item<double>(), plain.self.item<double>(), 1e-9);
+  l.labelled_self.backward();
+  const std::set<std::string> trained = {"local_encoder", "global_encoder", "skin_head",
+                                         "twist_head", "refine_head"};
+  for (const auto& [name, norm] : GradientPerModule(net)) {
+    if (trained.count(name)) {
+      EXPECT_GT(norm, 0.0) << name;
+    } else {
+      EXPECT_EQ(norm, 0.0) << name;
+    }
+  }
 }
 
 // The front/back check learns from the detector's feature without changing the detector:
@@ -1110,6 +1146,18 @@ TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
   config.extra_data.clear();
   EXPECT_THAT(config.Validate(),
               StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("extra_data")));
+  // The self term from labelled keypoints: named when set, in the JSON only when set.
+  config = *PresetConfig("default");
+  config.data = "d";
+  config.name = "q";
+  EXPECT_EQ(config.ToJson().find("labelled_self"), std::string::npos);
+  config.loss.labelled_self = 20;
+  EXPECT_EQ(TrainCommand(config), "posetransfer-train --preset default --data d --species humanoid "
+                                  "--name q --seed 1 --labelled_self_weight 20");
+  EXPECT_EQ(nlohmann::json::parse(config.ToJson())["loss"]["labelled_self"], 20.0);
+  config.loss.labelled_self = -1;
+  EXPECT_THAT(config.Validate(), StatusIs(absl::StatusCode::kInvalidArgument,
+                                          ::testing::HasSubstr("labelled_self_weight")));
 }
 
 // Two posed meshes of one identity, as another data source writes them: ROOT/train/ID/.
