@@ -46,6 +46,10 @@ ABSL_FLAG(int, facing_neighbours, 0,
 ABSL_FLAG(int, surface_samples, -1,
           "Override the surface points the facing network and detector read of a client's mesh "
           "(0 = its vertices).");
+ABSL_FLAG(bool, freeze_detector, false,
+          "Train only the skinning, twist and refinement networks (and their point "
+          "encoder): the facing network and the keypoint detector keep the parameters they "
+          "start with (from --init_from). Needs --facing_steps 0.");
 ABSL_FLAG(int, keypoint_refinement, -1,
           "1 = a second keypoint-detector stage that corrects the first's keypoints, 0 = none "
           "(-1 = the preset's).");
@@ -172,6 +176,7 @@ int main(int argc, char** argv) {
   if (absl::GetFlag(FLAGS_surface_fraction) >= 0) {
     config->augment.surface_fraction = absl::GetFlag(FLAGS_surface_fraction);
   }
+  if (absl::GetFlag(FLAGS_freeze_detector)) config->freeze_detector = true;
   if (absl::GetFlag(FLAGS_keypoint_refinement) >= 0) {
     config->net.keypoint_refinement = absl::GetFlag(FLAGS_keypoint_refinement) > 0;
   }

@@ -149,13 +149,13 @@ StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
   if (weights.labelled_self > 0) {
     // The same transfer from the labels, twists and A's weights read from them too: no
     // gradient of it reaches the detector or the facing network.
-    MeshAnalysis labelled_a = analysis[A], labelled_b = analysis[B];
-    for (MeshAnalysis* m : {&labelled_a, &labelled_b}) {
-      const int role = m == &labelled_a ? A : B;
-      m->keypoints = batch.keypoints[role];
-      m->twist = net->Twist(analysis[role].twist_global.detach(), m->keypoints);
-    }
-    l.labelled_self = error_to_b(TransferPose(net, labelled_a, labelled_b, at::Tensor()).refined);
+    auto labelled = [&](int role) {
+      MeshAnalysis m = analysis[role];
+      m.keypoints = batch.keypoints[role];
+      m.twist = net->Twist(analysis[role].twist_global.detach(), m.keypoints);
+      return m;
+    };
+    l.labelled_self = error_to_b(TransferPose(net, labelled(A), labelled(B), at::Tensor()).refined);
   }
 
   const at::Tensor knn_a = NearestNeighbours(batch.points[A], 8);

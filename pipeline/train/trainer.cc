@@ -13,6 +13,7 @@
 #include <torch/serialize.h>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
@@ -67,6 +68,12 @@ bool SameModelAndData(const std::string& saved, const std::string& current) {
     }
   }
   return a == b;
+}
+
+// A parameter of the facing network or the keypoint detector's own modules (what
+// TrainConfig::freeze_detector keeps).
+bool ReadsTheMesh(const std::string& parameter) {
+  return absl::StartsWith(parameter, "facing_") || absl::StartsWith(parameter, "keypoint_");
 }
 
 // The first columns after `step` of log.csv (total, keypoint, skin, cycle, self) over
@@ -152,6 +159,10 @@ absl::Status TrainConfig::Validate() const {
   if (augment.extra_share >= 0 && extra_data.empty()) {
     return absl::InvalidArgumentError("extra_share needs extra_data (the roots it draws from)");
   }
+  if (freeze_detector && facing_steps > 0) {
+    return absl::InvalidArgumentError(
+        "freeze_detector leaves the facing warm-up nothing to train: give facing_steps 0");
+  }
   if (!(loss.labelled_self >= 0) || !std::isfinite(loss.labelled_self)) {
     return absl::InvalidArgumentError("labelled_self_weight must be finite and not negative");
   }
@@ -213,6 +224,7 @@ std::string TrainConfig::ToJson() const {
   }
   if (augment.extra_share >= 0) j["augment"]["extra_share"] = augment.extra_share;
   if (loss.labelled_self > 0) j["loss"]["labelled_self"] = loss.labelled_self;
+  if (freeze_detector) j["freeze_detector"] = true;
   if (net.keypoint_refinement) j["network"]["keypoint_refinement"] = true;
   if (net.facing_check) {
     j["network"]["facing_check"] = true;
@@ -300,6 +312,7 @@ std::string TrainCommand(const TrainConfig& config) {
   add("keypoint_refinement", config.net.keypoint_refinement, preset->net.keypoint_refinement);
   add("facing_check", config.net.facing_check, preset->net.facing_check);
   if (!config.init_from.empty()) absl::StrAppend(&command, " --init_from ", config.init_from);
+  if (config.freeze_detector) absl::StrAppend(&command, " --freeze_detector");
   if (!config.extra_data.empty()) {
     absl::StrAppend(&command, " --extra_data ", absl::StrJoin(config.extra_data, ","));
   }
@@ -440,9 +453,17 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   const int local_batch = config.batch / dist.world_size;
 
   PoseTransferNet net(*tree, config.net);
+  std::vector<at::Tensor> trained;
+  for (auto& p : net->named_parameters()) {
+    if (config.freeze_detector && ReadsTheMesh(p.key())) {
+      p.value().requires_grad_(false);
+    } else {
+      trained.push_back(p.value());
+    }
+  }
   auto make_optimizer = [&] {
     return std::make_unique<torch::optim::AdamW>(
-        net->parameters(),
+        trained,
         torch::optim::AdamWOptions(config.learning_rate).weight_decay(config.weight_decay));
   };
   std::unique_ptr<torch::optim::AdamW> optimizer = make_optimizer();

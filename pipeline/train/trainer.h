@@ -64,6 +64,12 @@ struct TrainConfig {
   /// e.g. those of a new refinement stage, keep their initialisation. Empty = all
   /// initialised. A resumed run ignores it (its checkpoint already holds the weights).
   std::string init_from;
+  /// Train only what follows the keypoints (the skinning, twist and refinement networks
+  /// and their point encoder): the facing network's and the keypoint detector's own
+  /// parameters stay exactly as they start (no gradient, no weight decay), e.g. a
+  /// fine-tune of `init_from` that must not change how a mesh is read. Needs
+  /// facing_steps = 0.
+  bool freeze_detector = false;
   LossWeights loss;
   AugmentOptions augment;
   /// Data-parallel ranks (not part of the model's configuration: W ranks train the same

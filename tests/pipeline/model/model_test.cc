@@ -1155,6 +1155,11 @@ TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
   EXPECT_EQ(TrainCommand(config), "posetransfer-train --preset default --data d --species humanoid "
                                   "--name q --seed 1 --labelled_self_weight 20");
   EXPECT_EQ(nlohmann::json::parse(config.ToJson())["loss"]["labelled_self"], 20.0);
+  EXPECT_EQ(config.ToJson().find("freeze_detector"), std::string::npos);
+  config.freeze_detector = true;
+  config.facing_steps = 0;
+  EXPECT_THAT(TrainCommand(config), ::testing::EndsWith(" --freeze_detector --labelled_self_weight 20"));
+  EXPECT_EQ(nlohmann::json::parse(config.ToJson())["freeze_detector"], true);
   config.loss.labelled_self = -1;
   EXPECT_THAT(config.Validate(), StatusIs(absl::StatusCode::kInvalidArgument,
                                           ::testing::HasSubstr("labelled_self_weight")));
@@ -1298,6 +1303,55 @@ TEST(Trainer, InitFromCopiesSharedParametersOnly) {
   EXPECT_THAT(CopyParametersFrom(quadruped, v.directory),
               StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(CopyParametersFrom(net, root + "/h/7"), StatusIs(absl::StatusCode::kNotFound));
+  std::filesystem::remove_all(root);
+}
+
+// freeze_detector: a fine-tune from a published version (label and whole-model phases,
+// with the labelled self term) leaves every parameter of the facing network and the
+// keypoint detector exactly as published and trains the skinning, twist and refinement
+// networks; a facing warm-up with it is refused.
+TEST(Trainer, FrozenDetectorKeepsHowAMeshIsRead) {
+  const std::string root = TempDir("freeze");
+  ASSERT_TRUE(GenerateSmallDataset(root + "/data").ok());
+  PT_ASSERT_OK_AND_ASSIGN(TrainConfig config, PresetConfig("quick"));
+  config.data = root + "/data";
+  config.model_root = root + "/models";
+  config.validation_pairs = 1;
+  config.threads = 1;
+  config.facing_steps = 2;
+  config.label_steps = 2;
+  config.steps = 2;
+  config.work_dir = root + "/work_start";
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel start, Train(config, [](const std::string&) {}));
+  config.init_from = start.directory;
+  config.freeze_detector = true;
+  config.loss.labelled_self = 20;
+  config.work_dir = root + "/work_frozen";
+  EXPECT_THAT(config.Validate(), StatusIs(absl::StatusCode::kInvalidArgument,
+                                          ::testing::HasSubstr("facing_steps 0")));
+  config.facing_steps = 0;
+  config.label_steps = 3;
+  config.steps = 5;
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel tuned, Train(config, [](const std::string&) {}));
+  PT_ASSERT_OK_AND_ASSIGN(const LoadedModel before, LoadModelVersion(start.directory));
+  PT_ASSERT_OK_AND_ASSIGN(const LoadedModel after, LoadModelVersion(tuned.directory));
+  EXPECT_THAT(after.manifest_json, ::testing::HasSubstr("--freeze_detector"));
+  const auto kept = before.net->named_parameters();
+  std::set<std::string> moved;
+  int frozen = 0;
+  for (const auto& p : after.net->named_parameters()) {
+    const std::string module = p.key().substr(0, p.key().find('.'));
+    if (absl::StartsWith(module, "facing_") || absl::StartsWith(module, "keypoint_")) {
+      ++frozen;
+      EXPECT_TRUE(at::equal(p.value(), kept[p.key()])) << p.key();
+    } else if (!at::equal(p.value(), kept[p.key()])) {
+      moved.insert(module);
+    }
+  }
+  EXPECT_GT(frozen, 0);
+  for (const char* module : {"local_encoder", "global_encoder", "skin_head", "twist_head"}) {
+    EXPECT_TRUE(moved.count(module)) << module;
+  }
   std::filesystem::remove_all(root);
 }
 
