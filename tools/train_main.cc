@@ -49,7 +49,8 @@ ABSL_FLAG(int, surface_samples, -1,
 ABSL_FLAG(bool, freeze_detector, false,
           "Train only the skinning, twist and refinement networks (and their point "
           "encoder): the facing network and the keypoint detector keep the parameters they "
-          "start with (from --init_from). Needs --facing_steps 0.");
+          "start with (from --init_from). Needs --facing_steps 0, and --label_steps 0 with "
+          "--skin_weight 0.");
 ABSL_FLAG(int, keypoint_refinement, -1,
           "1 = a second keypoint-detector stage that corrects the first's keypoints, 0 = none "
           "(-1 = the preset's).");

@@ -163,6 +163,11 @@ absl::Status TrainConfig::Validate() const {
     return absl::InvalidArgumentError(
         "freeze_detector leaves the facing warm-up nothing to train: give facing_steps 0");
   }
+  if (freeze_detector && label_steps > 0 && !(loss.skin > 0)) {
+    return absl::InvalidArgumentError(
+        "freeze_detector with skin_weight 0 leaves the label phase nothing to train: give "
+        "label_steps 0");
+  }
   if (!(loss.labelled_self >= 0) || !std::isfinite(loss.labelled_self)) {
     return absl::InvalidArgumentError("labelled_self_weight must be finite and not negative");
   }

@@ -68,7 +68,7 @@ struct TrainConfig {
   /// and their point encoder): the facing network's and the keypoint detector's own
   /// parameters stay exactly as they start (no gradient, no weight decay), e.g. a
   /// fine-tune of `init_from` that must not change how a mesh is read. Needs
-  /// facing_steps = 0.
+  /// facing_steps = 0, and label_steps = 0 unless loss.skin > 0.
   bool freeze_detector = false;
   LossWeights loss;
   AugmentOptions augment;

@@ -1331,6 +1331,10 @@ TEST(Trainer, FrozenDetectorKeepsHowAMeshIsRead) {
                                           ::testing::HasSubstr("facing_steps 0")));
   config.facing_steps = 0;
   config.label_steps = 3;
+  config.loss.skin = 0;
+  EXPECT_THAT(config.Validate(), StatusIs(absl::StatusCode::kInvalidArgument,
+                                          ::testing::HasSubstr("label_steps 0")));
+  config.loss.skin = 0.4;
   config.steps = 5;
   PT_ASSERT_OK_AND_ASSIGN(const PublishedModel tuned, Train(config, [](const std::string&) {}));
   PT_ASSERT_OK_AND_ASSIGN(const LoadedModel before, LoadModelVersion(start.directory));
