@@ -27,7 +27,9 @@ absl::Status ServerOptions::Validate() const {
   if (queue_depth < 0) return absl::InvalidArgumentError("queue_depth < 0");
   if (poll_interval <= absl::ZeroDuration()) return absl::InvalidArgumentError("poll_interval <= 0");
   return pipeline::ValidateRunnerOptions(
-      {.joint_placement_rounds = joint_placement_rounds, .fit_steps = fit_steps});
+      {.keypoint_readings = keypoint_readings,
+       .joint_placement_rounds = joint_placement_rounds,
+       .fit_steps = fit_steps});
 }
 
 struct PoseTransferServer::Parts {
@@ -80,6 +82,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferServer>> PoseTransferServer::Start(
                        : std::max(1, pipeline::UsableCpuCount() / options.worker_threads);
   runner.limits.max_vertices = options.limits.max_vertices;
   runner.mirror_keypoints = options.mirror_keypoints;
+  runner.keypoint_readings = options.keypoint_readings;
   runner.joint_placement_rounds = options.joint_placement_rounds;
   runner.facing_vote_check = options.facing_vote_check;
   runner.facing_overlay_check = options.facing_overlay_check;

@@ -34,6 +34,8 @@ struct ServerOptions {
   int torch_threads = 0;
   /// pipeline::RunnerOptions::mirror_keypoints for every model.
   bool mirror_keypoints = false;
+  /// pipeline::RunnerOptions::keypoint_readings for every model.
+  int keypoint_readings = 1;
   /// pipeline::RunnerOptions::joint_placement_rounds for every model (-1: the default).
   int joint_placement_rounds = -1;
   /// pipeline::RunnerOptions::facing_vote_check for every model.

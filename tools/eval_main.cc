@@ -55,6 +55,9 @@ ABSL_FLAG(std::string, variant, "",
 ABSL_FLAG(bool, mirror_keypoints, false,
           "The detector also reads each mesh's mirror image and averages both answers "
           "(more accurate; a second detector pass per mesh).");
+ABSL_FLAG(int32_t, keypoint_readings, 1,
+          "With --model: sets of surface samples the detector reads of each mesh, its "
+          "answers averaged (RunnerOptions::keypoint_readings; a detector pass per set).");
 ABSL_FLAG(int32_t, joint_placement_rounds, -1,
           "With --model: rounds of joint placement from skinning weights "
           "(RunnerOptions::joint_placement_rounds; 0: none, -1: the default).");
@@ -109,6 +112,7 @@ absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
   return pipeline::PoseTransferRunner::Load(
       absl::GetFlag(FLAGS_model),
       {.mirror_keypoints = absl::GetFlag(FLAGS_mirror_keypoints),
+       .keypoint_readings = absl::GetFlag(FLAGS_keypoint_readings),
        .joint_placement_rounds = absl::GetFlag(FLAGS_joint_placement_rounds),
        .facing_vote_check = absl::GetFlag(FLAGS_facing_vote_check),
        .facing_overlay_check = absl::GetFlag(FLAGS_facing_overlay_check),

@@ -132,8 +132,9 @@ Vertices SurfacePositions(const Vertices& V, const Faces& F,
   return out;
 }
 
-Vertices SurfaceSamples(const Vertices& V, const Faces& F, int64_t count) {
-  const std::vector<SurfacePoint> points = SampleSurface(V, F, count, /*seed=*/0x5eed);
+Vertices SurfaceSamples(const Vertices& V, const Faces& F, int64_t count, int reading) {
+  const std::vector<SurfacePoint> points =
+      SampleSurface(V, F, count, /*seed=*/0x5eed + static_cast<uint64_t>(reading));
   return points.empty() ? V : SurfacePositions(V, F, points);
 }
 

@@ -41,8 +41,9 @@ Vertices SurfacePositions(const Vertices& V, const Faces& F,
 
 /// SurfacePositions of SampleSurface(V, F, count, fixed seed): what the networks read of a
 /// client's mesh (in its canonical frame). V when no triangle has positive area (e.g. a
-/// point cloud).
-Vertices SurfaceSamples(const Vertices& V, const Faces& F, int64_t count);
+/// point cloud). Another `reading` (>= 0) takes another fixed seed: another set of
+/// points spread the same way (PoseTransferNetImpl::set_keypoint_readings).
+Vertices SurfaceSamples(const Vertices& V, const Faces& F, int64_t count, int reading = 0);
 
 }  // namespace posetransfer::pipeline
 

@@ -179,7 +179,13 @@ NetworkInputs CanonicalInputs(const PoseTransferNet& net, const Mesh& mesh,
   const Vertices canonical = ToCanonical(mesh.V, frame);
   in.points = PointsTensor(canonical);
   if (net->options().surface_samples > 0) {
-    in.samples = PointsTensor(SurfaceSamples(canonical, mesh.F, net->options().surface_samples));
+    // The detector's readings, one after the other (PoseTransferNetImpl::Analyze).
+    std::vector<at::Tensor> readings;
+    for (int r = 0; r < net->keypoint_readings(); ++r) {
+      readings.push_back(
+          PointsTensor(SurfaceSamples(canonical, mesh.F, net->options().surface_samples, r)));
+    }
+    in.samples = at::cat(readings, 1);
   }
   return in;
 }
@@ -308,6 +314,10 @@ const std::string& PoseTransferRunner::manifest_json() const {
 }
 
 absl::Status ValidateRunnerOptions(const RunnerOptions& options) {
+  if (options.keypoint_readings < 1 || options.keypoint_readings > kMaxKeypointReadings) {
+    return absl::InvalidArgumentError(absl::StrCat("keypoint_readings ", options.keypoint_readings,
+                                                   ": give 1 to ", kMaxKeypointReadings));
+  }
   if (options.joint_placement_rounds < -1 ||
       options.joint_placement_rounds > kMaxJointPlacementRounds) {
     return absl::InvalidArgumentError(
@@ -325,6 +335,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   state->options = options;
   PT_ASSIGN_OR_RETURN(state->model, LoadModelVersion(directory));
   state->model.net->set_mirror_keypoints(options.mirror_keypoints);
+  state->model.net->set_keypoint_readings(options.keypoint_readings);
   state->model.net->set_facing_vote_check(options.facing_vote_check);
   state->model.net->set_skeleton_twist(options.skeleton_twist);
   state->model.net->set_facing_overlay_check(options.facing_overlay_check);

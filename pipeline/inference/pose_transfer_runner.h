@@ -21,6 +21,9 @@
 
 namespace posetransfer::pipeline {
 
+/// The most RunnerOptions::keypoint_readings.
+inline constexpr int kMaxKeypointReadings = 8;
+
 struct RunnerOptions {
   /// Intra-op threads for LibTorch; 0 = UsableCpuCount() (affinity mask and cgroup quota).
   int threads = 0;
@@ -30,6 +33,10 @@ struct RunnerOptions {
   /// (PoseTransferNetImpl::set_mirror_keypoints): more accurate, and a second detector
   /// pass per mesh (see the README for both).
   bool mirror_keypoints = false;
+  /// Sets of surface samples the keypoint detector reads of each mesh (1 to
+  /// kMaxKeypointReadings), its answers averaged (PoseTransferNetImpl::set_keypoint_readings):
+  /// a detector pass per set. The README has what they gain and cost.
+  int keypoint_readings = 1;
   /// Rounds of joint placement from skinning weights after detection (0 = none, at most
   /// 8; see pipeline/model/joint_placement.h): the limbs' far joints (knees, ankles, feet,
   /// elbows, wrists, hands and a quadruped's legs) move to where the weights pass from
@@ -62,8 +69,8 @@ struct RunnerOptions {
   int fit_steps = -1;
 };
 
-/// InvalidArgument for options a runner cannot take (joint_placement_rounds or fit_steps
-/// out of range), naming the option.
+/// InvalidArgument for options a runner cannot take (keypoint_readings,
+/// joint_placement_rounds or fit_steps out of range), naming the option.
 absl::Status ValidateRunnerOptions(const RunnerOptions& options);
 
 struct TransferOptions {

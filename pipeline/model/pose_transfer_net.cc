@@ -357,7 +357,16 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
                                           const at::Tensor& keypoints) {
   MeshAnalysis m;
   m.points = points;
-  const at::Tensor& read = samples.defined() ? samples : points;
+  const bool own_encoder = options_.keypoint_neighbours > 0;
+  // keypoint_readings_ readings of the surface, one after the other in `samples`; all
+  // else reads the first.
+  const int64_t readings =
+      samples.defined() && own_encoder && !is_training() ? keypoint_readings_ : 1;
+  TORCH_CHECK(!samples.defined() || samples.size(1) % readings == 0,
+              "samples hold ", samples.size(1), " points, not ", readings, " equal readings");
+  const at::Tensor first_samples =
+      readings > 1 ? samples.narrow(1, 0, samples.size(1) / readings) : samples;
+  const at::Tensor& read = samples.defined() ? first_samples : points;
   if (facing.defined() && !is_training()) {
     m.facing = facing;  // nothing to estimate
   } else if (keypoints.defined() && !is_training()) {
@@ -373,7 +382,6 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
     const at::Tensor a = centres.index_select(0, window.flatten()).view(window.sizes());
     m.facing = at::stack({(p * a.cos()).sum(-1), (p * a.sin()).sum(-1)}, -1);
   }
-  const bool own_encoder = options_.keypoint_neighbours > 0;
   at::Tensor R, detector_reads;
   KeypointInputs in;
   // Turns the points by `turn` (B, 2) to face +Z (rows p R = (R^T p)^T), encodes them and
@@ -386,7 +394,7 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
       m.local = local_->forward(aligned);
       m.global = std::get<0>(global_->forward(EvenlySpaced(m.local, kPooledPoints)).max(1));
     }
-    detector_reads = own_encoder && samples.defined() ? at::matmul(samples, R) : aligned;
+    detector_reads = own_encoder && samples.defined() ? at::matmul(first_samples, R) : aligned;
     in = KeypointFeatures(detector_reads, m);
     if (facing_check_head_) {
       m.facing_check = facing_check_head_->forward(in.global.detach()).squeeze(-1);
@@ -420,21 +428,37 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   // also reads the mirror image (x -> -x facing +Z: left and right swap) and the two
   // answers are averaged. The two run one after the other (as one batch of two they took
   // three times as long), and the mirror image has the same nearest neighbours.
+  // With more than one reading, each is read so and the answers are averaged.
   if (keypoints.defined()) {
     m.keypoints = keypoints;
   } else {
-    auto [detected, coarse] = DetectAlignedKeypoints(in);
-    if (mirror_keypoints_ && !is_training() && own_encoder && !mirror_.empty()) {
-      const at::Tensor flip = at::tensor({-1.0f, 1.0f, 1.0f}, points.options());
-      const at::Tensor partner =
-          at::tensor(mirror_, at::TensorOptions(at::kLong).device(points.device()));
-      const auto [seen, seen_coarse] =
-          DetectAlignedKeypoints(KeypointFeatures(detector_reads * flip, m, in.neighbours));
-      auto average = [&](const at::Tensor& plain, const at::Tensor& of_mirror) {
-        return (plain + (of_mirror * flip).index_select(1, partner)) * 0.5;
-      };
-      detected = average(detected, seen);
-      if (coarse.defined()) coarse = average(coarse, seen_coarse);
+    auto detect = [&](const at::Tensor& reads, const KeypointInputs& reading) {
+      auto [detected, coarse] = DetectAlignedKeypoints(reading);
+      if (mirror_keypoints_ && !is_training() && own_encoder && !mirror_.empty()) {
+        const at::Tensor flip = at::tensor({-1.0f, 1.0f, 1.0f}, points.options());
+        const at::Tensor partner =
+            at::tensor(mirror_, at::TensorOptions(at::kLong).device(points.device()));
+        const auto [seen, seen_coarse] =
+            DetectAlignedKeypoints(KeypointFeatures(reads * flip, m, reading.neighbours));
+        auto average = [&](const at::Tensor& plain, const at::Tensor& of_mirror) {
+          return (plain + (of_mirror * flip).index_select(1, partner)) * 0.5;
+        };
+        detected = average(detected, seen);
+        if (coarse.defined()) coarse = average(coarse, seen_coarse);
+      }
+      return std::make_pair(detected, coarse);
+    };
+    auto [detected, coarse] = detect(detector_reads, in);
+    const int64_t size = first_samples.defined() ? first_samples.size(1) : 0;
+    for (int64_t r = 1; r < readings; ++r) {
+      const at::Tensor reads = at::matmul(samples.narrow(1, r * size, size), R);
+      const auto [more, more_coarse] = detect(reads, KeypointFeatures(reads, m));
+      detected = detected + more;
+      if (coarse.defined()) coarse = coarse + more_coarse;
+    }
+    if (readings > 1) {
+      detected = detected / static_cast<double>(readings);
+      if (coarse.defined()) coarse = coarse / static_cast<double>(readings);
     }
     // Back to the input's orientation: rows k R^T.
     const at::Tensor to_input = R.transpose(-1, -2);

@@ -204,6 +204,14 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// pass. Off by default; not part of the checkpoint. Set before sharing the module.
   void set_mirror_keypoints(bool on) { mirror_keypoints_ = on; }
 
+  /// Outside training the detector (with its own encoder) reads `readings` (>= 1) sets of
+  /// surface samples of a mesh, which Analyze's `samples` then holds one after the other
+  /// (B, readings x S, 3), and averages its answers; the facing network and the checks
+  /// read the first set. 1 by default; not part of the checkpoint. Set before sharing the
+  /// module.
+  void set_keypoint_readings(int readings) { keypoint_readings_ = readings; }
+  int keypoint_readings() const { return keypoint_readings_; }
+
   /// Rounds of joint placement from skinning weights (pipeline/model/joint_placement.h)
   /// that an analysis outside training makes after detection (AnalyzeWithNetwork): 0 =
   /// none. Not part of the checkpoint. Set before sharing the module.
@@ -270,6 +278,7 @@ class PoseTransferNetImpl : public torch::nn::Module {
                              const KeypointInputs& in);
   const std::vector<int64_t> mirror_;  // MirrorJoints(tree_)
   bool mirror_keypoints_ = false;
+  int keypoint_readings_ = 1;
   int joint_placement_rounds_ = kDefaultJointPlacementRounds;
   int default_fit_steps_ = kDefaultSurfaceFitSteps;
   bool facing_vote_check_ = true;

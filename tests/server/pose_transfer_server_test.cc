@@ -482,6 +482,12 @@ TEST_F(ServerTest, StartFailsCleanlyWhenThePortIsTaken) {
   const auto refused = PoseTransferServer::Start(rounds);
   EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(std::string(refused.status().message()), HasSubstr("joint_placement_rounds"));
+  ServerOptions readings = options;
+  readings.address = "127.0.0.1:0";
+  readings.keypoint_readings = 0;
+  const auto no_readings = PoseTransferServer::Start(readings);
+  EXPECT_EQ(no_readings.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(no_readings.status().message()), HasSubstr("keypoint_readings"));
 }
 
 TEST_F(ServerTest, ListsModelsAndReportsHealth) {

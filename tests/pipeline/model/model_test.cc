@@ -47,6 +47,7 @@
 #include "absl/strings/str_split.h"
 #include "pipeline/common/file_io.h"
 #include "pipeline/common/file_lock.h"
+#include "pipeline/common/status_macros.h"
 #include "tests/testing/status_matchers.h"
 #include "tests/testing/test_meshes.h"
 
@@ -675,6 +676,43 @@ TEST(PoseTransferNet, DetectorAveragesItsMirrorImageOutsideTraining) {
   EXPECT_LT(largest(net->Analyze(points, facing).keypoints - a.keypoints), 1e-5);
 }
 
+// With keypoint readings, outside training, the detector reads each set of samples held
+// one after the other and averages its answers; the facing is the first set's; one
+// reading (the default) and training read the samples as one set.
+TEST(PoseTransferNet, DetectorAveragesItsReadingsOutsideTraining) {
+  at::manual_seed(4);
+  PoseTransferNetOptions options{16, 32, 32};
+  options.keypoint_refinement = true;
+  PoseTransferNet net(Humanoid24Tree(), options);
+  torch::NoGradGuard no_grad;
+  net->eval();
+  const at::Tensor points = at::rand({1, 300, 3}) - 0.5;
+  const at::Tensor first = at::rand({1, 120, 3}) - 0.5, second = at::rand({1, 120, 3}) - 0.5;
+  const at::Tensor both = at::cat({first, second}, 1);
+  auto largest = [](const at::Tensor& t) { return t.abs().max().item<double>(); };
+  const at::Tensor facing = at::tensor({0.6f, 0.8f}).view({1, 2});
+  const MeshAnalysis a = net->Analyze(points, facing, true, first);
+  const MeshAnalysis b = net->Analyze(points, facing, true, second);
+  const MeshAnalysis one_set = net->Analyze(points, facing, true, both);
+  net->set_keypoint_readings(2);
+  const MeshAnalysis two = net->Analyze(points, facing, true, both);
+  EXPECT_GT(largest(a.keypoints - b.keypoints), 1e-3);
+  EXPECT_GT(largest(one_set.keypoints - two.keypoints), 1e-4);
+  EXPECT_LT(largest(two.keypoints - (a.keypoints + b.keypoints) * 0.5), 1e-5);
+  EXPECT_LT(largest(two.coarse_keypoints - (a.coarse_keypoints + b.coarse_keypoints) * 0.5), 1e-5);
+  // An estimated facing reads the first set only.
+  const at::Tensor facing_of_two = net->Analyze(points, {}, true, both).facing;
+  net->set_keypoint_readings(1);
+  const at::Tensor facing_of_first = net->Analyze(points, {}, true, first).facing;
+  EXPECT_LT(largest(facing_of_two - facing_of_first), 1e-6);
+  // Training reads the samples as one set.
+  net->train();
+  const at::Tensor trained_one = net->Analyze(points, facing, true, both).keypoints;
+  net->set_keypoint_readings(2);
+  const at::Tensor trained_two = net->Analyze(points, facing, true, both).keypoints;
+  EXPECT_LT(largest(trained_one - trained_two), 1e-5);
+}
+
 TEST(Losses, CenteredErrorIgnoresTranslationOnly) {
   // The self and cycle terms compare shapes up to translation (the root may move).
   const at::Tensor a = at::randn({2, 50, 3});
@@ -1100,8 +1138,20 @@ absl::Status GenerateSmallDataset(const std::string& dir) {
   return synth::GenerateDataset(data, dir, nullptr);
 }
 
-// Each phase starts at the full rate and decays x0.3 at 50, 70, 85 and 95% of itself; an
-// empty phase is skipped.
+// The quick preset on GenerateSmallDataset's data under `root` (root/data, published into
+// root/models, checkpoints in root/work), one validation pair, one thread: a short run's
+// configuration, to which each test adds its step budgets.
+absl::StatusOr<TrainConfig> SmallRunConfig(const std::string& root) {
+  PT_RETURN_IF_ERROR(GenerateSmallDataset(root + "/data"));
+  PT_ASSIGN_OR_RETURN(TrainConfig config, PresetConfig("quick"));
+  config.data = root + "/data";
+  config.model_root = root + "/models";
+  config.work_dir = root + "/work";
+  config.validation_pairs = 1;
+  config.threads = 1;
+  return config;
+}
+
 // The manifest's command reproduces the run: values changed from the preset become flags.
 TEST(Trainer, CommandNamesWhatDiffersFromThePreset) {
   PT_ASSERT_OK_AND_ASSIGN(TrainConfig config, PresetConfig("default"));
@@ -1312,12 +1362,7 @@ TEST(Trainer, InitFromCopiesSharedParametersOnly) {
 // networks; a facing warm-up with it is refused.
 TEST(Trainer, FrozenDetectorKeepsHowAMeshIsRead) {
   const std::string root = TempDir("freeze");
-  ASSERT_TRUE(GenerateSmallDataset(root + "/data").ok());
-  PT_ASSERT_OK_AND_ASSIGN(TrainConfig config, PresetConfig("quick"));
-  config.data = root + "/data";
-  config.model_root = root + "/models";
-  config.validation_pairs = 1;
-  config.threads = 1;
+  PT_ASSERT_OK_AND_ASSIGN(TrainConfig config, SmallRunConfig(root));
   config.facing_steps = 2;
   config.label_steps = 2;
   config.steps = 2;
@@ -1359,6 +1404,8 @@ TEST(Trainer, FrozenDetectorKeepsHowAMeshIsRead) {
   std::filesystem::remove_all(root);
 }
 
+// Each phase starts at the full rate and decays x0.3 at 50, 70, 85 and 95% of itself; an
+// empty phase is skipped.
 TEST(Trainer, EachPhaseDecaysItsOwnLearningRate) {
   TrainConfig c;
   c.learning_rate = 1.0;
@@ -1393,17 +1440,11 @@ TEST(Trainer, EachPhaseDecaysItsOwnLearningRate) {
 // checkpoints, resumes, publishes a version that loads and transfers with finite output.
 TEST(Trainer, QuickPresetTrainsResumesAndPublishes) {
   const std::string root = TempDir("train");
-  ASSERT_TRUE(GenerateSmallDataset(root + "/data").ok());
-  PT_ASSERT_OK_AND_ASSIGN(TrainConfig config, PresetConfig("quick"));
-  config.data = root + "/data";
-  config.model_root = root + "/models";
-  config.work_dir = root + "/work";
+  PT_ASSERT_OK_AND_ASSIGN(TrainConfig config, SmallRunConfig(root));
   config.facing_steps = 10;
   config.label_steps = 10;
   config.steps = 20;
   config.checkpoint_every = 10;
-  config.validation_pairs = 1;
-  config.threads = 1;
   std::vector<std::string> first_lines;
   PT_ASSERT_OK_AND_ASSIGN(const PublishedModel first,
                           Train(config, [&](const std::string& l) { first_lines.push_back(l); }));
