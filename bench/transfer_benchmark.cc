@@ -39,6 +39,7 @@ const Fixture* Load() {
     }
     // POSETRANSFER_MIRROR_KEYPOINTS=1: RunnerOptions::mirror_keypoints;
     // POSETRANSFER_KEYPOINT_READINGS=N: RunnerOptions::keypoint_readings;
+    // POSETRANSFER_KEYPOINT_SUBSETS=N: RunnerOptions::keypoint_subsets;
     // POSETRANSFER_JOINT_PLACEMENT_ROUNDS=N: RunnerOptions::joint_placement_rounds;
     // POSETRANSFER_FACING_VOTE_CHECK=0: RunnerOptions::facing_vote_check off;
     // POSETRANSFER_SKELETON_TWIST=0: RunnerOptions::skeleton_twist off;
@@ -47,6 +48,8 @@ const Fixture* Load() {
     const bool mirror = std::getenv("POSETRANSFER_MIRROR_KEYPOINTS") != nullptr;
     const char* readings_text = std::getenv("POSETRANSFER_KEYPOINT_READINGS");
     const int readings = readings_text != nullptr ? std::atoi(readings_text) : 1;
+    const char* subsets_text = std::getenv("POSETRANSFER_KEYPOINT_SUBSETS");
+    const int subsets = subsets_text != nullptr ? std::atoi(subsets_text) : -1;
     const char* rounds_text = std::getenv("POSETRANSFER_JOINT_PLACEMENT_ROUNDS");
     const int rounds = rounds_text != nullptr ? std::atoi(rounds_text) : -1;
     const char* vote_text = std::getenv("POSETRANSFER_FACING_VOTE_CHECK");
@@ -58,14 +61,16 @@ const Fixture* Load() {
     const char* fit_text = std::getenv("POSETRANSFER_FIT_STEPS");
     const int fit_steps = fit_text != nullptr ? std::atoi(fit_text) : -1;
     std::fprintf(stderr,
-                 "transfer_benchmark: %s%s, keypoint readings %d, joint placement rounds %d, "
-                 "fit steps %d (-1: default)%s%s%s\n",
-                 model.c_str(), mirror ? ", mirror_keypoints" : "", readings, rounds, fit_steps,
+                 "transfer_benchmark: %s%s, keypoint readings %d, subsets %d, joint placement "
+                 "rounds %d, fit steps %d (-1: default)%s%s%s\n",
+                 model.c_str(), mirror ? ", mirror_keypoints" : "", readings, subsets, rounds,
+                 fit_steps,
                  vote ? "" : ", no facing vote check", twist ? "" : ", no skeleton twist",
                  overlay ? "" : ", no facing overlay check");
     auto runner = PoseTransferRunner::Load(model, {.threads = 2,
                                                    .mirror_keypoints = mirror,
                                                    .keypoint_readings = readings,
+                                                   .keypoint_subsets = subsets,
                                                    .joint_placement_rounds = rounds,
                                                    .facing_vote_check = vote,
                                                    .facing_overlay_check = overlay,

@@ -28,6 +28,7 @@ absl::Status ServerOptions::Validate() const {
   if (poll_interval <= absl::ZeroDuration()) return absl::InvalidArgumentError("poll_interval <= 0");
   return pipeline::ValidateRunnerOptions(
       {.keypoint_readings = keypoint_readings,
+       .keypoint_subsets = keypoint_subsets,
        .joint_placement_rounds = joint_placement_rounds,
        .fit_steps = fit_steps});
 }
@@ -83,6 +84,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferServer>> PoseTransferServer::Start(
   runner.limits.max_vertices = options.limits.max_vertices;
   runner.mirror_keypoints = options.mirror_keypoints;
   runner.keypoint_readings = options.keypoint_readings;
+  runner.keypoint_subsets = options.keypoint_subsets;
   runner.joint_placement_rounds = options.joint_placement_rounds;
   runner.facing_vote_check = options.facing_vote_check;
   runner.facing_overlay_check = options.facing_overlay_check;

@@ -36,6 +36,8 @@ struct ServerOptions {
   bool mirror_keypoints = false;
   /// pipeline::RunnerOptions::keypoint_readings for every model.
   int keypoint_readings = 1;
+  /// pipeline::RunnerOptions::keypoint_subsets for every model (-1: each model's default).
+  int keypoint_subsets = -1;
   /// pipeline::RunnerOptions::joint_placement_rounds for every model (-1: the default).
   int joint_placement_rounds = -1;
   /// pipeline::RunnerOptions::facing_vote_check for every model.

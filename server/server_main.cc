@@ -26,6 +26,9 @@ ABSL_FLAG(bool, mirror_keypoints, false,
 ABSL_FLAG(int, keypoint_readings, 1,
           "sets of surface samples the keypoint detector reads of each mesh, its answers "
           "averaged (1 to 8; each set is one more detector pass per mesh)");
+ABSL_FLAG(int, keypoint_subsets, -1,
+          "interleaved subsets the keypoint detector reads each set of samples as, its answers "
+          "averaged (1 to 4; -1 = each model's default: 2 for humanoid models, 1 for others)");
 ABSL_FLAG(int, joint_placement_rounds, -1,
           "rounds of joint placement from skinning weights after detection (0 = none, up to 8, "
           "-1 = the default, 2; each round runs the skinning network on 1,024 points of each "
@@ -83,6 +86,7 @@ int Run() {
   o.torch_threads = absl::GetFlag(FLAGS_torch_threads);
   o.mirror_keypoints = absl::GetFlag(FLAGS_mirror_keypoints);
   o.keypoint_readings = absl::GetFlag(FLAGS_keypoint_readings);
+  o.keypoint_subsets = absl::GetFlag(FLAGS_keypoint_subsets);
   o.joint_placement_rounds = absl::GetFlag(FLAGS_joint_placement_rounds);
   o.facing_vote_check = absl::GetFlag(FLAGS_facing_vote_check);
   o.facing_overlay_check = absl::GetFlag(FLAGS_facing_overlay_check);

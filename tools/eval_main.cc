@@ -58,6 +58,10 @@ ABSL_FLAG(bool, mirror_keypoints, false,
 ABSL_FLAG(int32_t, keypoint_readings, 1,
           "With --model: sets of surface samples the detector reads of each mesh, its "
           "answers averaged (RunnerOptions::keypoint_readings; a detector pass per set).");
+ABSL_FLAG(int32_t, keypoint_subsets, -1,
+          "With --model: interleaved subsets the detector reads each set as, its answers "
+          "averaged (RunnerOptions::keypoint_subsets; -1: the model's default, 2 for humanoid "
+          "models and 1 for others).");
 ABSL_FLAG(int32_t, joint_placement_rounds, -1,
           "With --model: rounds of joint placement from skinning weights "
           "(RunnerOptions::joint_placement_rounds; 0: none, -1: the default).");
@@ -113,6 +117,7 @@ absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
       absl::GetFlag(FLAGS_model),
       {.mirror_keypoints = absl::GetFlag(FLAGS_mirror_keypoints),
        .keypoint_readings = absl::GetFlag(FLAGS_keypoint_readings),
+       .keypoint_subsets = absl::GetFlag(FLAGS_keypoint_subsets),
        .joint_placement_rounds = absl::GetFlag(FLAGS_joint_placement_rounds),
        .facing_vote_check = absl::GetFlag(FLAGS_facing_vote_check),
        .facing_overlay_check = absl::GetFlag(FLAGS_facing_overlay_check),

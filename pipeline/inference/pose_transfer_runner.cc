@@ -8,6 +8,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "pipeline/common/cpu_count.h"
+#include "pipeline/common/heap_tuning.h"
 #include "pipeline/common/status_macros.h"
 #include "pipeline/geometry/surface_samples.h"
 #include "pipeline/inference/transfer_with_network.h"
@@ -162,6 +163,10 @@ bool TurnTargetByOverlay(PoseTransferNet& net, const MeshAnalysisHandle& source,
 }
 
 }  // namespace
+
+int DefaultKeypointSubsets(const std::string& tree) {
+  return tree == Humanoid24Tree().name() ? 2 : 1;
+}
 
 absl::Status ValidateTransferOptions(const TransferOptions& options, const std::string& tree) {
   PT_RETURN_IF_ERROR(ValidateFitSteps("surface fit steps", options.fit_steps));
@@ -318,6 +323,12 @@ absl::Status ValidateRunnerOptions(const RunnerOptions& options) {
     return absl::InvalidArgumentError(absl::StrCat("keypoint_readings ", options.keypoint_readings,
                                                    ": give 1 to ", kMaxKeypointReadings));
   }
+  if (options.keypoint_subsets != -1 &&
+      (options.keypoint_subsets < 1 || options.keypoint_subsets > kMaxKeypointSubsets)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("keypoint_subsets ", options.keypoint_subsets, ": give 1 to ",
+                     kMaxKeypointSubsets, ", or -1 for the model's default"));
+  }
   if (options.joint_placement_rounds < -1 ||
       options.joint_placement_rounds > kMaxJointPlacementRounds) {
     return absl::InvalidArgumentError(
@@ -336,6 +347,9 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   PT_ASSIGN_OR_RETURN(state->model, LoadModelVersion(directory));
   state->model.net->set_mirror_keypoints(options.mirror_keypoints);
   state->model.net->set_keypoint_readings(options.keypoint_readings);
+  state->model.net->set_keypoint_subsets(options.keypoint_subsets >= 1
+                                             ? options.keypoint_subsets
+                                             : DefaultKeypointSubsets(state->model.net->tree().name()));
   state->model.net->set_facing_vote_check(options.facing_vote_check);
   state->model.net->set_skeleton_twist(options.skeleton_twist);
   state->model.net->set_facing_overlay_check(options.facing_overlay_check);
@@ -346,6 +360,9 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   state->joint_names = state->model.net->tree().joint_names();
   state->joint_parents = state->model.net->tree().parents();
   at::set_num_threads(options.threads > 0 ? options.threads : UsableCpuCount());
+  // The networks' layers allocate and free megabytes each: without it a two-mesh transfer
+  // here took 96 ms instead of 76 (transfer_benchmark), in page faults and fresh pages.
+  KeepFreedMemoryForReuse();
   return std::unique_ptr<PoseTransferRunner>(new PoseTransferRunner(std::move(state)));
 }
 

@@ -3,7 +3,8 @@
 // count; no exception crosses this interface, and nothing here includes LibTorch.
 //
 // IMPORTANT: a runner is safe to use from many threads at once (the networks only read
-// their weights); the LibTorch thread count is process-wide and set by Load().
+// their weights); the LibTorch thread count and the C library's heap settings
+// (KeepFreedMemoryForReuse) are process-wide and set by Load().
 #ifndef POSETRANSFER_PIPELINE_INFERENCE_POSE_TRANSFER_RUNNER_H_
 #define POSETRANSFER_PIPELINE_INFERENCE_POSE_TRANSFER_RUNNER_H_
 
@@ -21,8 +22,14 @@
 
 namespace posetransfer::pipeline {
 
-/// The most RunnerOptions::keypoint_readings.
+/// The most RunnerOptions::keypoint_readings and ::keypoint_subsets.
 inline constexpr int kMaxKeypointReadings = 8;
+inline constexpr int kMaxKeypointSubsets = 4;
+
+/// The keypoint subsets a model of skeleton `tree` reads unless told otherwise: 2 for
+/// humanoid-24 (its real characters gain: the README's "Keypoint readings and subsets"),
+/// 1 for others (the quadruped list loses).
+int DefaultKeypointSubsets(const std::string& tree);
 
 struct RunnerOptions {
   /// Intra-op threads for LibTorch; 0 = UsableCpuCount() (affinity mask and cgroup quota).
@@ -37,6 +44,12 @@ struct RunnerOptions {
   /// kMaxKeypointReadings), its answers averaged (PoseTransferNetImpl::set_keypoint_readings):
   /// a detector pass per set. The README has what they gain and cost.
   int keypoint_readings = 1;
+  /// The detector reads each set of samples as this many interleaved subsets (1 to
+  /// kMaxKeypointSubsets; PoseTransferNetImpl::set_keypoint_subsets), its answers
+  /// averaged: at about the cost of one whole reading, keypoints that carry over to real
+  /// characters better. -1: the model's default, DefaultKeypointSubsets. The README has
+  /// what they gain and cost.
+  int keypoint_subsets = -1;
   /// Rounds of joint placement from skinning weights after detection (0 = none, at most
   /// 8; see pipeline/model/joint_placement.h): the limbs' far joints (knees, ankles, feet,
   /// elbows, wrists, hands and a quadruped's legs) move to where the weights pass from
@@ -70,7 +83,7 @@ struct RunnerOptions {
 };
 
 /// InvalidArgument for options a runner cannot take (keypoint_readings,
-/// joint_placement_rounds or fit_steps out of range), naming the option.
+/// keypoint_subsets, joint_placement_rounds or fit_steps out of range), naming the option.
 absl::Status ValidateRunnerOptions(const RunnerOptions& options);
 
 struct TransferOptions {

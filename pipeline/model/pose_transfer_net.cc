@@ -428,7 +428,8 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   // also reads the mirror image (x -> -x facing +Z: left and right swap) and the two
   // answers are averaged. The two run one after the other (as one batch of two they took
   // three times as long), and the mirror image has the same nearest neighbours.
-  // With more than one reading, each is read so and the answers are averaged.
+  // With more than one reading, or subsets, each is read so and the answers are averaged
+  // (one after the other too: as one batch they took longer).
   if (keypoints.defined()) {
     m.keypoints = keypoints;
   } else {
@@ -448,17 +449,37 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
       }
       return std::make_pair(detected, coarse);
     };
-    auto [detected, coarse] = detect(detector_reads, in);
+    const int64_t subsets = own_encoder && !is_training() ? keypoint_subsets_ : 1;
     const int64_t size = first_samples.defined() ? first_samples.size(1) : 0;
-    for (int64_t r = 1; r < readings; ++r) {
-      const at::Tensor reads = at::matmul(samples.narrow(1, r * size, size), R);
-      const auto [more, more_coarse] = detect(reads, KeypointFeatures(reads, m));
-      detected = detected + more;
-      if (coarse.defined()) coarse = coarse + more_coarse;
+    at::Tensor detected, coarse;
+    int64_t answers = 0;
+    auto add = [&](const std::pair<at::Tensor, at::Tensor>& answer) {
+      ++answers;
+      detected = detected.defined() ? detected + answer.first : answer.first;
+      if (answer.second.defined()) {
+        coarse = coarse.defined() ? coarse + answer.second : answer.second;
+      }
+    };
+    for (int64_t r = 0; r < readings; ++r) {
+      const at::Tensor reads =
+          r == 0 ? detector_reads : at::matmul(samples.narrow(1, r * size, size), R);
+      // Interleaved subsets of the points the detector reads of the whole set, where each
+      // has more points than the detector's neighbours.
+      const at::Tensor voters = EvenlySpaced(reads, kKeypointPoints);
+      if (subsets == 1 || voters.size(1) / subsets <= options_.keypoint_neighbours) {
+        add(detect(reads, r == 0 ? in : KeypointFeatures(reads, m)));
+        continue;
+      }
+      for (int64_t j = 0; j < subsets; ++j) {
+        const at::Tensor subset = voters.index_select(
+            1, at::arange(j, voters.size(1), subsets, at::TensorOptions(at::kLong)
+                                                          .device(points.device())));
+        add(detect(subset, KeypointFeatures(subset, m)));
+      }
     }
-    if (readings > 1) {
-      detected = detected / static_cast<double>(readings);
-      if (coarse.defined()) coarse = coarse / static_cast<double>(readings);
+    if (answers > 1) {
+      detected = detected / static_cast<double>(answers);
+      if (coarse.defined()) coarse = coarse / static_cast<double>(answers);
     }
     // Back to the input's orientation: rows k R^T.
     const at::Tensor to_input = R.transpose(-1, -2);

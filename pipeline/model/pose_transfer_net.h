@@ -212,6 +212,13 @@ class PoseTransferNetImpl : public torch::nn::Module {
   void set_keypoint_readings(int readings) { keypoint_readings_ = readings; }
   int keypoint_readings() const { return keypoint_readings_; }
 
+  /// Outside training the detector (with its own encoder) reads each reading as `subsets`
+  /// (>= 1) interleaved subsets of the up to kKeypointPoints points it reads of it, each
+  /// on its own (its own neighbours: a sparser mesh), and averages its answers; the twist
+  /// network and the checks still read the whole. 1 by default; not part of the
+  /// checkpoint. Set before sharing the module.
+  void set_keypoint_subsets(int subsets) { keypoint_subsets_ = subsets; }
+
   /// Rounds of joint placement from skinning weights (pipeline/model/joint_placement.h)
   /// that an analysis outside training makes after detection (AnalyzeWithNetwork): 0 =
   /// none. Not part of the checkpoint. Set before sharing the module.
@@ -279,6 +286,7 @@ class PoseTransferNetImpl : public torch::nn::Module {
   const std::vector<int64_t> mirror_;  // MirrorJoints(tree_)
   bool mirror_keypoints_ = false;
   int keypoint_readings_ = 1;
+  int keypoint_subsets_ = 1;
   int joint_placement_rounds_ = kDefaultJointPlacementRounds;
   int default_fit_steps_ = kDefaultSurfaceFitSteps;
   bool facing_vote_check_ = true;

@@ -488,6 +488,11 @@ TEST_F(ServerTest, StartFailsCleanlyWhenThePortIsTaken) {
   const auto no_readings = PoseTransferServer::Start(readings);
   EXPECT_EQ(no_readings.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(std::string(no_readings.status().message()), HasSubstr("keypoint_readings"));
+  readings.keypoint_readings = 1;
+  readings.keypoint_subsets = 5;
+  const auto too_many = PoseTransferServer::Start(readings);
+  EXPECT_EQ(too_many.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(too_many.status().message()), HasSubstr("keypoint_subsets"));
 }
 
 TEST_F(ServerTest, ListsModelsAndReportsHealth) {

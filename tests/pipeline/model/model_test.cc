@@ -713,6 +713,46 @@ TEST(PoseTransferNet, DetectorAveragesItsReadingsOutsideTraining) {
   EXPECT_LT(largest(trained_one - trained_two), 1e-5);
 }
 
+// With keypoint subsets, outside training, the detector reads the even and the odd points
+// of a set each on its own and averages the answers; the twist and the facing still read
+// the whole set; training reads the whole.
+TEST(PoseTransferNet, DetectorAveragesInterleavedSubsetsOutsideTraining) {
+  at::manual_seed(6);
+  PoseTransferNetOptions options{16, 32, 32};
+  options.keypoint_refinement = true;
+  PoseTransferNet net(Humanoid24Tree(), options);
+  torch::NoGradGuard no_grad;
+  net->eval();
+  const at::Tensor points = at::rand({1, 300, 3}) - 0.5;
+  const at::Tensor samples = at::rand({1, 240, 3}) - 0.5;
+  const at::Tensor even = samples.index_select(1, at::arange(0, 240, 2, at::kLong));
+  const at::Tensor odd = samples.index_select(1, at::arange(1, 240, 2, at::kLong));
+  auto largest = [](const at::Tensor& t) { return t.abs().max().item<double>(); };
+  const at::Tensor facing = at::tensor({0.6f, 0.8f}).view({1, 2});
+  const MeshAnalysis whole = net->Analyze(points, facing, true, samples);
+  const MeshAnalysis a = net->Analyze(points, facing, true, even);
+  const MeshAnalysis b = net->Analyze(points, facing, true, odd);
+  const at::Tensor whole_facing = net->Analyze(points, {}, true, samples).facing;
+  net->set_keypoint_subsets(2);
+  const MeshAnalysis halves = net->Analyze(points, facing, true, samples);
+  EXPECT_GT(largest(whole.keypoints - halves.keypoints), 1e-4);
+  EXPECT_LT(largest(halves.keypoints - (a.keypoints + b.keypoints) * 0.5), 1e-5);
+  EXPECT_LT(largest(halves.coarse_keypoints - (a.coarse_keypoints + b.coarse_keypoints) * 0.5),
+            1e-5);
+  EXPECT_LT(largest(halves.twist_global - whole.twist_global), 1e-6);
+  EXPECT_LT(largest(net->Analyze(points, {}, true, samples).facing - whole_facing), 1e-6);
+  // Halves of 30 points would have fewer than the detector's 16 neighbours: read whole.
+  const at::Tensor few = samples.narrow(1, 0, 30);
+  const at::Tensor few_halves = net->Analyze(points, facing, true, few).keypoints;
+  net->set_keypoint_subsets(1);
+  EXPECT_LT(largest(few_halves - net->Analyze(points, facing, true, few).keypoints), 1e-6);
+  net->set_keypoint_subsets(2);
+  net->train();
+  const at::Tensor trained = net->Analyze(points, facing, true, samples).keypoints;
+  net->set_keypoint_subsets(1);
+  EXPECT_LT(largest(trained - net->Analyze(points, facing, true, samples).keypoints), 1e-5);
+}
+
 TEST(Losses, CenteredErrorIgnoresTranslationOnly) {
   // The self and cycle terms compare shapes up to translation (the root may move).
   const at::Tensor a = at::randn({2, 50, 3});
