@@ -1,6 +1,7 @@
 #include "pipeline/model/pose_transfer_net.h"
 
 #include <cmath>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -383,7 +384,13 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
     m.facing = at::stack({(p * a.cos()).sum(-1), (p * a.sin()).sum(-1)}, -1);
   }
   at::Tensor R, detector_reads;
-  KeypointInputs in;
+  // What the detector reads of the whole first set (KeypointFeatures), made when first
+  // needed: with keypoint subsets only the checks and given keypoints need it.
+  std::optional<KeypointInputs> whole;
+  auto in = [&]() -> const KeypointInputs& {
+    if (!whole) whole = KeypointFeatures(detector_reads, m);
+    return *whole;
+  };
   // Turns the points by `turn` (B, 2) to face +Z (rows p R = (R^T p)^T), encodes them and
   // reads what the detector sees of them. (A detector without its own encoder reads the
   // shared encoding of `points`.)
@@ -395,9 +402,9 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
       m.global = std::get<0>(global_->forward(EvenlySpaced(m.local, kPooledPoints)).max(1));
     }
     detector_reads = own_encoder && samples.defined() ? at::matmul(first_samples, R) : aligned;
-    in = KeypointFeatures(detector_reads, m);
+    whole.reset();
     if (facing_check_head_) {
-      m.facing_check = facing_check_head_->forward(in.global.detach()).squeeze(-1);
+      m.facing_check = facing_check_head_->forward(in().global.detach()).squeeze(-1);
     }
   };
   align(facing.defined() ? facing : m.facing.detach());
@@ -416,7 +423,7 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
       (OppositeFacingLogRatio(m.facing_logits) >= std::log(kFacingOppositeRatio))
           .any()
           .item<bool>()) {
-    const at::Tensor gain = AlignedVoteGain(detector_reads, m, in);
+    const at::Tensor gain = AlignedVoteGain(detector_reads, m, in());
     const at::Tensor turn = TurnByVotes(m.facing_logits, gain);
     m.facing_vote_gain = at::where(turn, -gain, gain);  // antisymmetric: at the facing used
     if (turn.any().item<bool>()) {
@@ -430,6 +437,7 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
   // three times as long), and the mirror image has the same nearest neighbours.
   // With more than one reading, or subsets, each is read so and the answers are averaged
   // (one after the other too: as one batch they took longer).
+  std::vector<at::Tensor> subset_globals;  // of the first set's subsets
   if (keypoints.defined()) {
     m.keypoints = keypoints;
   } else {
@@ -467,14 +475,16 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
       // has more points than the detector's neighbours.
       const at::Tensor voters = EvenlySpaced(reads, kKeypointPoints);
       if (subsets == 1 || voters.size(1) / subsets <= options_.keypoint_neighbours) {
-        add(detect(reads, r == 0 ? in : KeypointFeatures(reads, m)));
+        add(detect(reads, r == 0 ? in() : KeypointFeatures(reads, m)));
         continue;
       }
       for (int64_t j = 0; j < subsets; ++j) {
         const at::Tensor subset = voters.index_select(
             1, at::arange(j, voters.size(1), subsets, at::TensorOptions(at::kLong)
                                                           .device(points.device())));
-        add(detect(subset, KeypointFeatures(subset, m)));
+        const KeypointInputs reading = KeypointFeatures(subset, m);
+        if (r == 0) subset_globals.push_back(reading.global);
+        add(detect(subset, reading));
       }
     }
     if (answers > 1) {
@@ -486,7 +496,10 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
     m.keypoints = at::matmul(detected, to_input);
     if (coarse.defined()) m.coarse_keypoints = at::matmul(coarse, to_input);
   }
-  m.twist_global = in.global;
+  // Where the first set was read as subsets, the twist reads the mean of their global
+  // features (instead of one more encoding of the whole set).
+  m.twist_global =
+      subset_globals.empty() ? in().global : at::stack(subset_globals, 0).mean(0);
   m.twist = Twist(m.twist_global, m.keypoints);
   return m;
 }

@@ -714,8 +714,8 @@ TEST(PoseTransferNet, DetectorAveragesItsReadingsOutsideTraining) {
 }
 
 // With keypoint subsets, outside training, the detector reads the even and the odd points
-// of a set each on its own and averages the answers; the twist and the facing still read
-// the whole set; training reads the whole.
+// of a set each on its own and averages the answers, and the twist reads the mean of
+// their global features; the facing still reads the whole set; training reads the whole.
 TEST(PoseTransferNet, DetectorAveragesInterleavedSubsetsOutsideTraining) {
   at::manual_seed(6);
   PoseTransferNetOptions options{16, 32, 32};
@@ -739,7 +739,8 @@ TEST(PoseTransferNet, DetectorAveragesInterleavedSubsetsOutsideTraining) {
   EXPECT_LT(largest(halves.keypoints - (a.keypoints + b.keypoints) * 0.5), 1e-5);
   EXPECT_LT(largest(halves.coarse_keypoints - (a.coarse_keypoints + b.coarse_keypoints) * 0.5),
             1e-5);
-  EXPECT_LT(largest(halves.twist_global - whole.twist_global), 1e-6);
+  EXPECT_GT(largest(a.twist_global - b.twist_global), 1e-4);
+  EXPECT_LT(largest(halves.twist_global - (a.twist_global + b.twist_global) * 0.5), 1e-6);
   EXPECT_LT(largest(net->Analyze(points, {}, true, samples).facing - whole_facing), 1e-6);
   // Halves of 30 points would have fewer than the detector's 16 neighbours: read whole.
   const at::Tensor few = samples.narrow(1, 0, 30);
