@@ -676,16 +676,23 @@ TEST(PoseTransferNet, DetectorAveragesItsMirrorImageOutsideTraining) {
   EXPECT_LT(largest(net->Analyze(points, facing).keypoints - a.keypoints), 1e-5);
 }
 
+// A small humanoid network with a two-stage detector, its weights drawn after
+// at::manual_seed(seed), in eval mode.
+PoseTransferNet SmallTwoStageNet(uint64_t seed) {
+  at::manual_seed(seed);
+  PoseTransferNetOptions options{16, 32, 32};
+  options.keypoint_refinement = true;
+  PoseTransferNet net(Humanoid24Tree(), options);
+  net->eval();
+  return net;
+}
+
 // With keypoint readings, outside training, the detector reads each set of samples held
 // one after the other and averages its answers; the facing is the first set's; one
 // reading (the default) and training read the samples as one set.
 TEST(PoseTransferNet, DetectorAveragesItsReadingsOutsideTraining) {
-  at::manual_seed(4);
-  PoseTransferNetOptions options{16, 32, 32};
-  options.keypoint_refinement = true;
-  PoseTransferNet net(Humanoid24Tree(), options);
+  PoseTransferNet net = SmallTwoStageNet(4);
   torch::NoGradGuard no_grad;
-  net->eval();
   const at::Tensor points = at::rand({1, 300, 3}) - 0.5;
   const at::Tensor first = at::rand({1, 120, 3}) - 0.5, second = at::rand({1, 120, 3}) - 0.5;
   const at::Tensor both = at::cat({first, second}, 1);
@@ -717,12 +724,8 @@ TEST(PoseTransferNet, DetectorAveragesItsReadingsOutsideTraining) {
 // of a set each on its own and averages the answers, and the twist reads the mean of
 // their global features; the facing still reads the whole set; training reads the whole.
 TEST(PoseTransferNet, DetectorAveragesInterleavedSubsetsOutsideTraining) {
-  at::manual_seed(6);
-  PoseTransferNetOptions options{16, 32, 32};
-  options.keypoint_refinement = true;
-  PoseTransferNet net(Humanoid24Tree(), options);
+  PoseTransferNet net = SmallTwoStageNet(6);
   torch::NoGradGuard no_grad;
-  net->eval();
   const at::Tensor points = at::rand({1, 300, 3}) - 0.5;
   const at::Tensor samples = at::rand({1, 240, 3}) - 0.5;
   const at::Tensor even = samples.index_select(1, at::arange(0, 240, 2, at::kLong));
