@@ -360,8 +360,8 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   state->joint_names = state->model.net->tree().joint_names();
   state->joint_parents = state->model.net->tree().parents();
   at::set_num_threads(options.threads > 0 ? options.threads : UsableCpuCount());
-  // The networks' layers allocate and free megabytes each: without it a two-mesh transfer
-  // here took 96 ms instead of 76 (transfer_benchmark), in page faults and fresh pages.
+  // The networks' layers allocate and free megabytes each; glibc's defaults hand them back
+  // to the kernel and fault them in again (about 15% of an analysis's profile here).
   KeepFreedMemoryForReuse();
   return std::unique_ptr<PoseTransferRunner>(new PoseTransferRunner(std::move(state)));
 }
