@@ -476,23 +476,18 @@ TEST_F(ServerTest, StartFailsCleanlyWhenThePortIsTaken) {
   ServerOptions bad;
   bad.worker_threads = 0;
   EXPECT_EQ(PoseTransferServer::Start(bad).status().code(), absl::StatusCode::kInvalidArgument);
-  ServerOptions rounds = options;
-  rounds.address = "127.0.0.1:0";
-  rounds.joint_placement_rounds = 9;
-  const auto refused = PoseTransferServer::Start(rounds);
-  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(std::string(refused.status().message()), HasSubstr("joint_placement_rounds"));
-  ServerOptions readings = options;
-  readings.address = "127.0.0.1:0";
-  readings.keypoint_readings = 0;
-  const auto no_readings = PoseTransferServer::Start(readings);
-  EXPECT_EQ(no_readings.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(std::string(no_readings.status().message()), HasSubstr("keypoint_readings"));
-  readings.keypoint_readings = 1;
-  readings.keypoint_subsets = 5;
-  const auto too_many = PoseTransferServer::Start(readings);
-  EXPECT_EQ(too_many.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(std::string(too_many.status().message()), HasSubstr("keypoint_subsets"));
+  // A runner option out of range is refused before the server starts, naming the option.
+  auto expect_refused = [&](void (*change)(ServerOptions&), const std::string& option) {
+    ServerOptions changed = options;
+    changed.address = "127.0.0.1:0";
+    change(changed);
+    const auto refused = PoseTransferServer::Start(changed);
+    EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument) << option;
+    EXPECT_THAT(std::string(refused.status().message()), HasSubstr(option));
+  };
+  expect_refused([](ServerOptions& o) { o.joint_placement_rounds = 9; }, "joint_placement_rounds");
+  expect_refused([](ServerOptions& o) { o.keypoint_readings = 0; }, "keypoint_readings");
+  expect_refused([](ServerOptions& o) { o.keypoint_subsets = 5; }, "keypoint_subsets");
 }
 
 TEST_F(ServerTest, ListsModelsAndReportsHealth) {
