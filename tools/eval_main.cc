@@ -338,6 +338,9 @@ int Run() {
                               {"pmd", r->pmd}, {"cd", r->cd}, {"failures", r->failures},
                               {"skipped", r->skipped}, {"per_pair", pairs}};
     if (r->keypoint_mm) summary["keypoint_mm"] = *r->keypoint_mm;
+    for (const auto& [joint, mm] : r->keypoint_mm_by_joint) {
+      summary["keypoint_mm_by_joint"][joint] = mm;
+    }
     if (r->weight_error) summary["weight_error"] = *r->weight_error;
     report_json["lists"][list] = summary;
   }

@@ -53,10 +53,14 @@ absl::StatusOr<TransferMethod> BuiltinMethod(const std::string& name) {
                                           "'; built in: source, oracle, oracle-no-twist"));
 }
 
-double KeypointErrorMm(const Keypoints& a, const Keypoints& b) {
+Eigen::VectorXd KeypointErrorsMm(const Keypoints& a, const Keypoints& b) {
   const Keypoints ca = a.rowwise() - a.colwise().mean();
   const Keypoints cb = b.rowwise() - b.colwise().mean();
-  return 1000.0 * (ca - cb).rowwise().norm().mean();
+  return 1000.0 * (ca - cb).rowwise().norm();
+}
+
+double KeypointErrorMm(const Keypoints& a, const Keypoints& b) {
+  return KeypointErrorsMm(a, b).mean();
 }
 
 double SkinningWeightError(const AttributeValues& a, const AttributeValues& b) {
@@ -71,6 +75,8 @@ absl::StatusOr<ListReport> EvaluateList(
   ListReport report;
   report.list = list;
   double kp_sum = 0, w_sum = 0;
+  Eigen::VectorXd kp_by_joint;  // sums over pairs, per joint of joint_names
+  std::vector<std::string> joint_names;
   int kp_count = 0, w_count = 0, scored = 0;
   for (size_t i = 0; i < entries.size(); ++i) {
     PairScore score;
@@ -111,8 +117,13 @@ absl::StatusOr<ListReport> EvaluateList(
         report.cd += score.cd;
         ++scored;
         if (out->keypoints) {
-          score.keypoint_mm =
-              KeypointErrorMm(*out->keypoints, truth_labels->keypoints);
+          const Eigen::VectorXd errors = KeypointErrorsMm(*out->keypoints, truth_labels->keypoints);
+          score.keypoint_mm = errors.mean();
+          if (kp_count == 0) {
+            kp_by_joint = Eigen::VectorXd::Zero(errors.size());
+            joint_names = in->tree->joint_names();
+          }
+          kp_by_joint += errors;
           kp_sum += *score.keypoint_mm;
           ++kp_count;
         }
@@ -131,7 +142,12 @@ absl::StatusOr<ListReport> EvaluateList(
     report.pmd /= scored;
     report.cd /= scored;
   }
-  if (kp_count > 0) report.keypoint_mm = kp_sum / kp_count;
+  if (kp_count > 0) {
+    report.keypoint_mm = kp_sum / kp_count;
+    for (int64_t j = 0; j < kp_by_joint.size(); ++j) {
+      report.keypoint_mm_by_joint.emplace_back(joint_names[j], kp_by_joint[j] / kp_count);
+    }
+  }
   if (w_count > 0) report.weight_error = w_sum / w_count;
   return report;
 }

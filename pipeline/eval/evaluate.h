@@ -6,6 +6,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -55,10 +56,17 @@ struct ListReport {
   int scored = 0;
   double pmd = 0, cd = 0;                    // means over scored pairs, x1e-4
   std::optional<double> keypoint_mm, weight_error;
+  /// Per joint (name, mm; the tree's order), the mean over scored pairs of that joint's
+  /// KeypointErrorsMm; empty when no pair had keypoints.
+  std::vector<std::pair<std::string, double>> keypoint_mm_by_joint;
 };
 
-/// Keypoint error in millimetres: mean distance between corresponding keypoints after
-/// centring each set on its own mean (translation does not count, as for PMD).
+/// Per joint (K), the distance in millimetres between corresponding keypoints (K by 3,
+/// metres) after centring each set on its own mean (translation does not count, as for
+/// PMD).
+Eigen::VectorXd KeypointErrorsMm(const Keypoints& a, const Keypoints& b);
+
+/// Keypoint error in millimetres: the mean of KeypointErrorsMm over the joints.
 double KeypointErrorMm(const Keypoints& a, const Keypoints& b);
 
 /// Mean over vertices of half the L1 distance between weight rows (0 = identical,

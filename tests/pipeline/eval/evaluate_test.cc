@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "pipeline/skeleton/standard_trees.h"
 #include "pipeline/synth/dataset_writer.h"
 #include "tests/testing/status_matchers.h"
 
@@ -20,6 +21,11 @@ TEST(EvaluateMetrics, KeypointAndWeightErrors) {
   EXPECT_NEAR(KeypointErrorMm(a, b), 0.0, 1e-12);
   b(1, 0) = 6.002;  // each centred point moves 1 mm
   EXPECT_NEAR(KeypointErrorMm(a, b), 1.0, 1e-9);
+  b(1, 0) = 6.004;  // and now 2 mm each
+  const Eigen::VectorXd per_joint = KeypointErrorsMm(a, b);
+  ASSERT_EQ(per_joint.size(), 2);
+  EXPECT_NEAR(per_joint[0], 2.0, 1e-9);
+  EXPECT_NEAR(per_joint[1], 2.0, 1e-9);
   AttributeValues w(2, 2), v(2, 2);
   w << 1, 0, 0.5, 0.5;
   v << 0, 1, 0.5, 0.5;
@@ -56,6 +62,19 @@ TEST(Evaluate, SmallDatasetScoresSourceAndOracle) {
     EXPECT_LT(o->pmd * 50, s->pmd) << list;
     ASSERT_TRUE(o->keypoint_mm.has_value());
     EXPECT_LT(*o->keypoint_mm, 1e-3);  // the skeleton itself is exact
+    // Per joint, named in the tree's order; every pair has all joints, so the joints'
+    // mean is the pairs' mean.
+    const std::vector<std::string> joints =
+        *list == 'q' ? Quadruped26Tree().joint_names() : Humanoid24Tree().joint_names();
+    ASSERT_EQ(s->keypoint_mm_by_joint.size(), joints.size()) << list;
+    double mean = 0;
+    for (size_t j = 0; j < joints.size(); ++j) {
+      EXPECT_EQ(s->keypoint_mm_by_joint[j].first, joints[j]);
+      EXPECT_LT(o->keypoint_mm_by_joint[j].second, 1e-3);
+      mean += s->keypoint_mm_by_joint[j].second / joints.size();
+    }
+    EXPECT_GT(mean, 1.0) << list;  // the source's skeleton is another pose's
+    EXPECT_NEAR(mean, *s->keypoint_mm, 1e-9) << list;
     EXPECT_NEAR(*o->weight_error, 0.0, 1e-9);
   }
   EXPECT_THAT(EvaluateList(root, "missing", *source), StatusIs(absl::StatusCode::kNotFound));
