@@ -639,19 +639,20 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
                             {"total", "keypoint", "skin", "cycle", "self"});
   }
 
-  // The loop validated the final step already unless it was resumed there or failed.
+  // The loop validated the final step already unless it was resumed there or failed (or
+  // had no pairs to read: a version's metrics read at least one, and say how many).
+  const int published_pairs = std::max(config.validation_pairs, 1);
   double val_pmd = last_val;
   if (val_pmd < 0) {
-    PT_ASSIGN_OR_RETURN(val_pmd,
-                        ValidationPmd(net, config.data, list, std::max(config.validation_pairs, 1)));
+    PT_ASSIGN_OR_RETURN(val_pmd, ValidationPmd(net, config.data, list, published_pairs));
   }
   PT_ASSIGN_OR_RETURN(const FacingValidation facing,
-                      ValidateFacing(net, config.data, list, std::max(config.validation_pairs, 1)));
+                      ValidateFacing(net, config.data, list, published_pairs));
   nlohmann::json metrics = {{"validation_pmd", val_pmd},
                             {"validation_facing_error_deg", facing.mean_error_deg},
                             {"validation_facing_turned", facing.turned_fraction},
                             {"validation_list", list},
-                            {"validation_pairs", config.validation_pairs},
+                            {"validation_pairs", published_pairs},
                             {"steps", step}};
   nlohmann::json training = nlohmann::json::parse(config_json);
   training["command"] = TrainCommand(config);

@@ -1411,7 +1411,15 @@ TEST(Trainer, FrozenDetectorKeepsHowAMeshIsRead) {
   config.label_steps = 2;
   config.steps = 2;
   config.work_dir = root + "/work_start";
+  config.validation_pairs = 0;  // none while training; the published metrics read one
   PT_ASSERT_OK_AND_ASSIGN(const PublishedModel start, Train(config, [](const std::string&) {}));
+  {
+    PT_ASSERT_OK_AND_ASSIGN(const LoadedModel model, LoadModelVersion(start.directory));
+    const nlohmann::json metrics = nlohmann::json::parse(model.manifest_json).at("metrics");
+    EXPECT_EQ(metrics.at("validation_pairs").get<int>(), 1);
+    EXPECT_TRUE(std::isfinite(metrics.at("validation_pmd").get<double>()));
+  }
+  config.validation_pairs = 1;
   config.init_from = start.directory;
   config.freeze_detector = true;
   config.loss.labelled_self = 20;
