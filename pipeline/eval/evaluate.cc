@@ -75,8 +75,10 @@ absl::StatusOr<ListReport> EvaluateList(
   ListReport report;
   report.list = list;
   double kp_sum = 0, w_sum = 0;
-  Eigen::VectorXd kp_by_joint;  // sums over pairs, per joint of joint_names
-  std::vector<std::string> joint_names;
+  // Per joint of `joint_tree`, sums over the pairs; a list that mixes trees has none.
+  Eigen::VectorXd kp_by_joint;
+  const KinematicTree* joint_tree = nullptr;
+  bool mixed_trees = false;
   int kp_count = 0, w_count = 0, scored = 0;
   for (size_t i = 0; i < entries.size(); ++i) {
     PairScore score;
@@ -119,11 +121,15 @@ absl::StatusOr<ListReport> EvaluateList(
         if (out->keypoints) {
           const Eigen::VectorXd errors = KeypointErrorsMm(*out->keypoints, truth_labels->keypoints);
           score.keypoint_mm = errors.mean();
-          if (kp_count == 0) {
+          if (joint_tree == nullptr) {
+            joint_tree = in->tree;
             kp_by_joint = Eigen::VectorXd::Zero(errors.size());
-            joint_names = in->tree->joint_names();
           }
-          kp_by_joint += errors;
+          if (in->tree == joint_tree) {
+            kp_by_joint += errors;
+          } else {
+            mixed_trees = true;
+          }
           kp_sum += *score.keypoint_mm;
           ++kp_count;
         }
@@ -144,8 +150,9 @@ absl::StatusOr<ListReport> EvaluateList(
   }
   if (kp_count > 0) {
     report.keypoint_mm = kp_sum / kp_count;
-    for (int64_t j = 0; j < kp_by_joint.size(); ++j) {
-      report.keypoint_mm_by_joint.emplace_back(joint_names[j], kp_by_joint[j] / kp_count);
+    for (int64_t j = 0; j < kp_by_joint.size() && !mixed_trees; ++j) {
+      report.keypoint_mm_by_joint.emplace_back(joint_tree->joint_names()[j],
+                                               kp_by_joint[j] / kp_count);
     }
   }
   if (w_count > 0) report.weight_error = w_sum / w_count;

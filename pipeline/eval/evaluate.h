@@ -57,7 +57,7 @@ struct ListReport {
   double pmd = 0, cd = 0;                    // means over scored pairs, x1e-4
   std::optional<double> keypoint_mm, weight_error;
   /// Per joint (name, mm; the tree's order), the mean over scored pairs of that joint's
-  /// KeypointErrorsMm; empty when no pair had keypoints.
+  /// KeypointErrorsMm; empty when no pair had keypoints or the list mixes skeletons.
   std::vector<std::pair<std::string, double>> keypoint_mm_by_joint;
 };
 

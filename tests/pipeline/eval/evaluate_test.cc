@@ -2,8 +2,10 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "pipeline/skeleton/standard_trees.h"
 #include "pipeline/synth/dataset_writer.h"
@@ -76,6 +78,22 @@ TEST(Evaluate, SmallDatasetScoresSourceAndOracle) {
     EXPECT_GT(mean, 1.0) << list;  // the source's skeleton is another pose's
     EXPECT_NEAR(mean, *s->keypoint_mm, 1e-9) << list;
     EXPECT_NEAR(*o->weight_error, 0.0, 1e-9);
+  }
+  // A list of both skeletons scores its pairs but reports no joint of either.
+  {
+    std::ifstream humanoid(root + "/test/humanoid.json"), quadruped(root + "/test/quadruped.json");
+    nlohmann::json mixed = nlohmann::json::parse(humanoid);
+    const nlohmann::json quadruped_list = nlohmann::json::parse(quadruped);
+    for (const nlohmann::json& pair : quadruped_list.at("pairs")) {
+      mixed["pairs"].push_back(pair);
+    }
+    mixed["name"] = "mixed";
+    std::ofstream(root + "/test/mixed.json") << mixed.dump();
+    auto m = EvaluateList(root, "mixed", *source);
+    ASSERT_TRUE(m.ok()) << m.status();
+    EXPECT_EQ(m->scored, 6);
+    EXPECT_TRUE(m->keypoint_mm.has_value());
+    EXPECT_TRUE(m->keypoint_mm_by_joint.empty());
   }
   EXPECT_THAT(EvaluateList(root, "missing", *source), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_THAT(BuiltinMethod("magic"), StatusIs(absl::StatusCode::kNotFound));
