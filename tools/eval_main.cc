@@ -4,7 +4,8 @@
 //   posetransfer-eval --data data/synth --method oracle|source|oracle-no-twist|model
 //                     [--model models/humanoid/1] [--lists humanoid,quadruped,...]
 //                     [--json out.json] [--preview DIR] [--preview_count 4]
-//                     [--labelled_keypoints source|target|both] [--forward +z]
+//                     [--labelled_keypoints source|target|both] [--labelled_weights]
+//                     [--forward +z]
 //   posetransfer-eval --triplets DIR   (NN_src.obj, NN_tgt.obj, NN_gt.obj, NN_out.obj;
 //                                       without NN_out the source itself is scored)
 //   posetransfer-eval --triplets DIR --model M [--variant lowpoly|headless]
@@ -47,6 +48,9 @@ ABSL_FLAG(std::string, triplets, "", "Score a folder of NN_src/NN_gt/NN_out OBJ 
 ABSL_FLAG(std::string, labelled_keypoints, "",
           "With --method model: source, target or both: give the model those meshes' "
           "labelled keypoints instead of detecting them (what the detector's errors cost).");
+ABSL_FLAG(bool, labelled_weights, false,
+          "With --method model: give the model the source's true skinning weights instead "
+          "of the skinning network's (what the skinning's errors cost).");
 ABSL_FLAG(std::string, variant, "",
           "With --triplets: score a harder version of each triplet (the model's transfer, or "
           "without --model the source itself): lowpoly "
@@ -124,16 +128,17 @@ absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
        .skeleton_twist = absl::GetFlag(FLAGS_skeleton_twist)});
 }
 
-// Which meshes' labelled keypoints the model is given (--labelled_keypoints).
-struct LabelledKeypoints {
-  bool source = false, target = false;
+// What of the labels the model is given: which meshes' keypoints (--labelled_keypoints)
+// and whether the source's weights (--labelled_weights).
+struct Labelled {
+  bool source = false, target = false, weights = false;
 };
 
-absl::StatusOr<LabelledKeypoints> ParseLabelledKeypoints(const std::string& text) {
-  if (text.empty()) return LabelledKeypoints{};
-  if (text == "source") return LabelledKeypoints{true, false};
-  if (text == "target") return LabelledKeypoints{false, true};
-  if (text == "both") return LabelledKeypoints{true, true};
+absl::StatusOr<Labelled> ParseLabelledKeypoints(const std::string& text) {
+  if (text.empty()) return Labelled{};
+  if (text == "source") return Labelled{true, false};
+  if (text == "target") return Labelled{false, true};
+  if (text == "both") return Labelled{true, true};
   return absl::InvalidArgumentError(
       absl::StrCat("--labelled_keypoints '", text, "': give source, target or both"));
 }
@@ -141,7 +146,7 @@ absl::StatusOr<LabelledKeypoints> ParseLabelledKeypoints(const std::string& text
 // `orientation`: +Y up, and the facing of --forward when given.
 pipeline::TransferMethod ModelMethod(const pipeline::PoseTransferRunner* runner,
                                      const pipeline::MeshOrientation& orientation,
-                                     LabelledKeypoints labelled) {
+                                     Labelled labelled) {
   return [runner, orientation, labelled](const pipeline::PairInputs& in)
              -> absl::StatusOr<pipeline::TransferOutput> {
     if (in.tree->name() != runner->tree()) {
@@ -150,7 +155,8 @@ pipeline::TransferMethod ModelMethod(const pipeline::PoseTransferRunner* runner,
     }
     absl::StatusOr<pipeline::AnalysisResult> s =
         runner->Analyze(in.source.mesh, orientation, pipeline::AnalysisRole::kSource,
-                        labelled.source ? &in.source_labels.keypoints : nullptr);
+                        labelled.source ? &in.source_labels.keypoints : nullptr,
+                        labelled.weights ? &in.true_weights : nullptr);
     if (!s.ok()) return s.status();
     absl::StatusOr<pipeline::AnalysisResult> t =
         runner->Analyze(in.target.mesh, orientation, pipeline::AnalysisRole::kTarget,
@@ -285,12 +291,13 @@ int Run() {
       return 3;
     }
     runner = std::move(*loaded);
-    absl::StatusOr<LabelledKeypoints> labelled =
+    absl::StatusOr<Labelled> labelled =
         ParseLabelledKeypoints(absl::GetFlag(FLAGS_labelled_keypoints));
     if (!labelled.ok()) {
       std::fprintf(stderr, "%s\n", std::string(labelled.status().message()).c_str());
       return 2;
     }
+    labelled->weights = absl::GetFlag(FLAGS_labelled_weights);
     method = ModelMethod(runner.get(), orientation, *labelled);
   } else {
     method = pipeline::BuiltinMethod(absl::GetFlag(FLAGS_method));
@@ -305,6 +312,7 @@ int Run() {
   if (!absl::GetFlag(FLAGS_labelled_keypoints).empty()) {
     report_json["labelled_keypoints"] = absl::GetFlag(FLAGS_labelled_keypoints);
   }
+  if (absl::GetFlag(FLAGS_labelled_weights)) report_json["labelled_weights"] = true;
   std::printf("method %s on %s\n%-18s %6s %9s %9s %10s %9s %8s %8s\n",
               absl::GetFlag(FLAGS_method).c_str(), root.c_str(), "list", "scored", "PMD", "CD",
               "kp (mm)", "weights", "failed", "skipped");

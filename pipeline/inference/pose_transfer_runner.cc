@@ -1,5 +1,6 @@
 #include "pipeline/inference/pose_transfer_runner.h"
 
+#include <cmath>
 #include <utility>
 
 #include <ATen/ATen.h>
@@ -127,6 +128,47 @@ FacingReport ReportFacing(const MeshAnalysis& m, const CanonicalFrame& frame, bo
   return report;
 }
 
+// OK where `weights` can stand for a source's skinning weights: `vertices` rows of
+// `joints` finite, non-negative values each summing to 1 (within kGivenWeightsSumTolerance).
+absl::Status ValidateGivenWeights(const AttributeValues& weights, int64_t vertices,
+                                  int64_t joints, AnalysisRole role) {
+  if (role != AnalysisRole::kSource) {
+    return absl::InvalidArgumentError(
+        "given skinning weights are a source's: analyse the mesh as AnalysisRole::kSource");
+  }
+  if (weights.rows() != vertices || weights.cols() != joints) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("given skinning weights: ", weights.rows(), " by ", weights.cols(),
+                     ", but the mesh has ", vertices, " vertices and the skeleton ", joints,
+                     " joints (one row per vertex, one column per joint)"));
+  }
+  if (!weights.allFinite() || (weights.array() < 0).any()) {
+    return absl::InvalidArgumentError(
+        "given skinning weights hold negative, NaN or infinite values");
+  }
+  const Eigen::Index bad = [&] {
+    for (Eigen::Index i = 0; i < weights.rows(); ++i) {
+      if (std::abs(weights.row(i).sum() - 1.0f) > kGivenWeightsSumTolerance) return i;
+    }
+    return Eigen::Index{-1};
+  }();
+  if (bad >= 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("given skinning weights: vertex ", bad, "'s sum to ",
+                     weights.row(bad).sum(), ", not 1"));
+  }
+  return absl::OkStatus();
+}
+
+// Given weights (V by K) as the (1, V, K) tensor the transfer reads, each row renormalised.
+at::Tensor WeightsTensor(const AttributeValues& weights) {
+  const at::Tensor w =
+      at::from_blob(const_cast<float*>(weights.data()), {1, weights.rows(), weights.cols()},
+                    at::kFloat)
+          .clone();
+  return w / w.sum(-1, true);
+}
+
 // The networks' reading of canonical inputs with `facing` (undefined: estimated) and
 // `given` keypoints (undefined: detected, then placed from the weights).
 MeshAnalysis AnalyzeInputs(PoseTransferNet& net, const NetworkInputs& in,
@@ -198,9 +240,13 @@ NetworkInputs CanonicalInputs(const PoseTransferNet& net, const Mesh& mesh,
 absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Mesh& mesh,
                                                   const MeshOrientation& orientation,
                                                   AnalysisRole role, const MeshLimits& limits,
-                                                  const Keypoints* keypoints) {
+                                                  const Keypoints* keypoints,
+                                                  const AttributeValues* weights_given) {
   PT_RETURN_IF_ERROR(mesh.Validate(limits));
   const int64_t joints = net->tree().num_joints();
+  if (weights_given != nullptr) {
+    PT_RETURN_IF_ERROR(ValidateGivenWeights(*weights_given, mesh.num_vertices(), joints, role));
+  }
   if (keypoints != nullptr && keypoints->rows() != joints) {
     return absl::InvalidArgumentError(absl::StrCat("given keypoints: ", keypoints->rows(),
                                                    " rows, but ", net->tree().name(), " has ",
@@ -231,7 +277,7 @@ absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Me
     AnalysisResult out;
     out.keypoints = FromCanonical(ToVertices(m.keypoints), frame).cast<double>();
     if (source) {
-      weights = net->Skin(m);
+      weights = weights_given != nullptr ? WeightsTensor(*weights_given) : net->Skin(m);
       out.weights = ToWeights(weights);
     }
     if (!out.keypoints.allFinite() || !out.weights.allFinite()) {
@@ -369,9 +415,11 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
 absl::StatusOr<AnalysisResult> PoseTransferRunner::Analyze(const Mesh& mesh,
                                                            const MeshOrientation& orientation,
                                                            AnalysisRole role,
-                                                           const Keypoints* keypoints) const {
+                                                           const Keypoints* keypoints,
+                                                           const AttributeValues* weights) const {
   PoseTransferNet net = state_->model.net;
-  return AnalyzeWithNetwork(net, mesh, orientation, role, state_->options.limits, keypoints);
+  return AnalyzeWithNetwork(net, mesh, orientation, role, state_->options.limits, keypoints,
+                            weights);
 }
 
 absl::StatusOr<RunnerResult> PoseTransferRunner::Transfer(const MeshAnalysisHandle& source,

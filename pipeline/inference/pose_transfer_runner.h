@@ -25,6 +25,8 @@ namespace posetransfer::pipeline {
 /// The most RunnerOptions::keypoint_readings and ::keypoint_subsets.
 inline constexpr int kMaxKeypointReadings = 8;
 inline constexpr int kMaxKeypointSubsets = 4;
+/// How far from 1 a row of given skinning weights may sum (PoseTransferRunner::Analyze).
+inline constexpr float kGivenWeightsSumTolerance = 1e-3f;
 
 /// The keypoint subsets a model of skeleton `tree` reads unless told otherwise: 2 for
 /// humanoid-24 (its real characters gain: the README's "Keypoint readings and subsets"),
@@ -175,9 +177,15 @@ class PoseTransferRunner {
   /// the mesh's joints as its rig has them: they replace the detected keypoints (and, unless
   /// the orientation says it, the facing estimate). InvalidArgument unless they are K
   /// finite rows.
+  /// `weights` (#V by K, joint_names() order), when given for a source, are its rig's
+  /// skinning weights: they replace the skinning network's in the result and in transfers
+  /// (joint placement still reads the network's). InvalidArgument for a target, or
+  /// unless they are #V rows of K finite, non-negative values each summing to 1 (within
+  /// kGivenWeightsSumTolerance; each row is renormalised).
   absl::StatusOr<AnalysisResult> Analyze(const Mesh& mesh, const MeshOrientation& orientation,
                                          AnalysisRole role = AnalysisRole::kSource,
-                                         const Keypoints* keypoints = nullptr) const;
+                                         const Keypoints* keypoints = nullptr,
+                                         const AttributeValues* weights = nullptr) const;
 
   /// The analysed source in the analysed target's pose (both from this runner).
   /// FailedPrecondition if `source` was analysed as AnalysisRole::kTarget; the errors of

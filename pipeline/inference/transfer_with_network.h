@@ -21,13 +21,14 @@ NetworkInputs CanonicalInputs(const PoseTransferNet& net, const Mesh& mesh,
 /// Validate()s `mesh` with `limits`, canonicalises it (`orientation.up` in) and runs the
 /// keypoint, twist and (for AnalysisRole::kSource) skinning networks under NoGradGuard;
 /// a known forward axis replaces the facing estimate (InvalidArgument when it is not
-/// perpendicular to up). `keypoints` as PoseTransferRunner::Analyze. The caller owns
-/// thread settings.
+/// perpendicular to up). `keypoints` and `weights` as PoseTransferRunner::Analyze. The
+/// caller owns thread settings.
 absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Mesh& mesh,
                                                   const MeshOrientation& orientation,
                                                   AnalysisRole role = AnalysisRole::kSource,
                                                   const MeshLimits& limits = {},
-                                                  const Keypoints* keypoints = nullptr);
+                                                  const Keypoints* keypoints = nullptr,
+                                                  const AttributeValues* weights = nullptr);
 
 /// IK, FK, LBS and refinement of two analyses made by `net`; output in the source's frame.
 absl::StatusOr<RunnerResult> TransferWithNetwork(PoseTransferNet& net,

@@ -1081,6 +1081,48 @@ TEST_F(PoseTransferRunnerTest, GivenKeypointsReplaceTheDetectedOnes) {
               StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("NaN")));
 }
 
+// Skinning weights a client knows (its rig's) replace the skinning network's: the analysis
+// and the transfer return them, each row renormalised. A target's weights, or weights that
+// are not one row per vertex of K non-negative values summing to 1, are refused.
+TEST_F(PoseTransferRunnerTest, GivenWeightsReplaceTheSkinningNetworks) {
+  const AttributeValues& rig = a.train.weights;
+  PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult detected, runner->Analyze(a.train.mesh, {}));
+  PT_ASSERT_OK_AND_ASSIGN(
+      const AnalysisResult s,
+      runner->Analyze(a.train.mesh, {}, AnalysisRole::kSource, nullptr, &rig));
+  EXPECT_GT((detected.weights - rig).cwiseAbs().maxCoeff(), 0.1f);
+  EXPECT_LT((s.weights - rig).cwiseAbs().maxCoeff(), 1e-5f);
+  PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult t,
+                          runner->Analyze(b.test.mesh, {}, AnalysisRole::kTarget));
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r, runner->Transfer(*s.analysis, *t.analysis, {}));
+  EXPECT_LT((r.weights - rig).cwiseAbs().maxCoeff(), 1e-5f);
+  // Rows within the tolerance are renormalised.
+  AttributeValues near_one = rig;
+  near_one.row(3) *= 1.0005f;
+  PT_ASSERT_OK_AND_ASSIGN(
+      const AnalysisResult renormalised,
+      runner->Analyze(a.train.mesh, {}, AnalysisRole::kSource, nullptr, &near_one));
+  EXPECT_NEAR(renormalised.weights.row(3).sum(), 1.0f, 1e-6f);
+
+  auto refused = [&](const AttributeValues& w, AnalysisRole role, const char* says) {
+    EXPECT_THAT(runner->Analyze(a.train.mesh, {}, role, nullptr, &w),
+                StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr(says)));
+  };
+  refused(rig, AnalysisRole::kTarget, "a source's");
+  refused(rig.topRows(rig.rows() - 1), AnalysisRole::kSource, "vertices");
+  refused(rig.leftCols(3), AnalysisRole::kSource, "24 joints");
+  AttributeValues negative = rig;
+  negative(0, 0) -= 2.0f;
+  negative(0, 1) += 2.0f;
+  refused(negative, AnalysisRole::kSource, "negative");
+  AttributeValues nan = rig;
+  nan(1, 0) = std::nanf("");
+  refused(nan, AnalysisRole::kSource, "NaN");
+  AttributeValues half = rig;
+  half.row(2) *= 0.5f;
+  refused(half, AnalysisRole::kSource, "vertex 2's sum to 0.5");
+}
+
 // The surface fit moves noisy target keypoints so that the posed source overlays the
 // target: for a target that is the source itself in another pose, the result then comes
 // closer to the truth. Without steps it leaves the keypoints as they are.
