@@ -81,7 +81,9 @@ ABSL_FLAG(double, extra_share, -1,
 ABSL_FLAG(double, surface_fraction, -1,
           "Override the share of training identities sampled on their surface instead of as "
           "a vertex subset.");
-ABSL_FLAG(int, validation_pairs, -1, "Override the preset's number of validation pairs.");
+ABSL_FLAG(int, validation_pairs, -1,
+          "Override the preset's number of validation pairs (0: none while training; the "
+          "published version's PMD then reads one).");
 ABSL_FLAG(int, batch, 0, "Override the preset's global batch (quadruples per step).");
 ABSL_FLAG(double, learning_rate, -1, "Override the peak learning rate of the facing and label phases.");
 ABSL_FLAG(double, whole_learning_rate, -1,

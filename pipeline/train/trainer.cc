@@ -589,7 +589,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
             v->meshes, v->mean_error_deg, 100 * v->turned_fraction));
       }
     }
-    if (lead && step > whole_model_from &&
+    if (lead && config.validation_pairs > 0 && step > whole_model_from &&
         ((step - whole_model_from) % config.validate_every == 0 || step == total_steps)) {
       absl::StatusOr<double> val = ValidationPmd(net, config.data, list, config.validation_pairs);
       last_val = val.ok() ? *val : -1;

@@ -55,6 +55,8 @@ struct TrainConfig {
   int log_every = 10;
   int checkpoint_every = 100;
   int validate_every = 500;
+  /// Held-out pairs the PMD is validated on every validate_every whole-model steps; 0
+  /// validates none while training, and the published version's PMD reads one.
   int validation_pairs = 16;
   uint64_t seed = 1;
   int threads = 0;
