@@ -198,6 +198,8 @@ absl::StatusOr<Mesh> ParsePly(absl::string_view bytes) {
       num_vertices = e.count;
       positions.resize(static_cast<size_t>(e.count) * 3);
     }
+    // Rows without properties hold nothing to read, however many the header declares.
+    if (e.properties.empty()) continue;
     for (int64_t row = 0; row < e.count; ++row) {
       for (size_t i = 0; i < e.properties.size(); ++i) {
         const Property& p = e.properties[i];

@@ -33,6 +33,21 @@ TEST(PlyIo, ParsesAsciiWithExtraPropertiesAndElements) {
   EXPECT_EQ(mesh.F.row(1), Eigen::RowVector3i(0, 2, 3));
 }
 
+// An element without properties holds no bytes, so any row count it declares is read at
+// once (a fuzzed header declaring 10^18 of them once looped over every row: a hang where
+// the compiler keeps the empty loop, as the sanitizer build does).
+TEST(PlyIo, SkipsElementsWithoutProperties) {
+  const std::string text =
+      "ply\nformat ascii 1.0\nelement junk 1000000000000000000\nelement vertex 3\n"
+      "property float x\nproperty float y\nproperty float z\nelement face 1\n"
+      "property list uchar int vertex_indices\nelement more 999999999999\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  PT_ASSERT_OK_AND_ASSIGN(const Mesh mesh, ParsePly(text));
+  EXPECT_EQ(mesh.num_vertices(), 3);
+  ASSERT_EQ(mesh.num_faces(), 1);
+  EXPECT_EQ(mesh.F.row(0), Eigen::RowVector3i(0, 1, 2));
+}
+
 TEST(PlyIo, ParsesBigEndian) {
   std::string text =
       "ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty float x\n"
