@@ -146,16 +146,12 @@ absl::Status ValidateGivenWeights(const AttributeValues& weights, int64_t vertic
     return absl::InvalidArgumentError(
         "given skinning weights hold negative, NaN or infinite values");
   }
-  const Eigen::Index bad = [&] {
-    for (Eigen::Index i = 0; i < weights.rows(); ++i) {
-      if (std::abs(weights.row(i).sum() - 1.0f) > kGivenWeightsSumTolerance) return i;
+  for (Eigen::Index i = 0; i < weights.rows(); ++i) {
+    const float sum = weights.row(i).sum();
+    if (std::abs(sum - 1.0f) > kGivenWeightsSumTolerance) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("given skinning weights: vertex ", i, "'s sum to ", sum, ", not 1"));
     }
-    return Eigen::Index{-1};
-  }();
-  if (bad >= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("given skinning weights: vertex ", bad, "'s sum to ",
-                     weights.row(bad).sum(), ", not 1"));
   }
   return absl::OkStatus();
 }
