@@ -54,6 +54,10 @@ ABSL_FLAG(bool, freeze_detector, false,
 ABSL_FLAG(int, keypoint_refinement, -1,
           "1 = a second keypoint-detector stage that corrects the first's keypoints, 0 = none "
           "(-1 = the preset's).");
+ABSL_FLAG(int, keypoint_context_layers, -1,
+          "Context layers of the keypoint detector's edge encoder (each over every point's "
+          "nearest in feature space; they start adding nothing, so --init_from a model "
+          "without them starts as it was); 0 = none (-1 = the preset's).");
 ABSL_FLAG(int, facing_check, -1,
           "1 = a front/back check of the facing estimate (a head on the detector's feature "
           "that turns a mesh round when it rejects its facing), 0 = none (-1 = the preset's).");
@@ -182,6 +186,9 @@ int main(int argc, char** argv) {
   if (absl::GetFlag(FLAGS_freeze_detector)) config->freeze_detector = true;
   if (absl::GetFlag(FLAGS_keypoint_refinement) >= 0) {
     config->net.keypoint_refinement = absl::GetFlag(FLAGS_keypoint_refinement) > 0;
+  }
+  if (absl::GetFlag(FLAGS_keypoint_context_layers) >= 0) {
+    config->net.keypoint_context_layers = absl::GetFlag(FLAGS_keypoint_context_layers);
   }
   if (absl::GetFlag(FLAGS_facing_check) >= 0) {
     config->net.facing_check = absl::GetFlag(FLAGS_facing_check) > 0;

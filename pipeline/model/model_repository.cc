@@ -88,6 +88,7 @@ absl::StatusOr<PublishedModel> PublishModelVersion(const std::string& root,
                          {"facing_neighbours", net->options().facing_neighbours},
                          {"surface_samples", net->options().surface_samples},
                          {"keypoint_refinement", net->options().keypoint_refinement},
+                         {"keypoint_context_layers", net->options().keypoint_context_layers},
                          {"facing_check", net->options().facing_check}};
   manifest["training"] = nlohmann::json::parse(training_json.empty() ? "{}" : training_json);
   manifest["metrics"] = nlohmann::json::parse(metrics_json.empty() ? "{}" : metrics_json);
@@ -129,6 +130,7 @@ absl::StatusOr<LoadedModel> LoadModelVersion(const std::string& directory) {
     options.facing_neighbours = manifest.at("network").value("facing_neighbours", 8);
     options.surface_samples = manifest.at("network").value("surface_samples", 0);
     options.keypoint_refinement = manifest.at("network").value("keypoint_refinement", false);
+    options.keypoint_context_layers = manifest.at("network").value("keypoint_context_layers", 0);
     options.facing_check = manifest.at("network").value("facing_check", false);
     if (const absl::Status s = options.Validate(); !s.ok()) {
       return absl::InvalidArgumentError(absl::StrCat(manifest_path, ": ", s.message()));

@@ -1,6 +1,7 @@
 #include "pipeline/model/pose_transfer_net.h"
 
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -124,11 +125,26 @@ at::Tensor NearestNeighbours(const at::Tensor& points, int64_t k) {
   return out.to(points.device());
 }
 
+at::Tensor GatherNeighbours(const at::Tensor& values, const at::Tensor& neighbours) {
+  const int64_t b = values.size(0), n = neighbours.size(1), k = neighbours.size(-1),
+                c = values.size(-1);
+  return values.gather(1, neighbours.reshape({b, n * k, 1}).expand({b, n * k, c}))
+      .view({b, n, k, c});
+}
+
 at::Tensor NeighbourOffsets(const at::Tensor& points, const at::Tensor& neighbours) {
-  const int64_t b = points.size(0), n = points.size(1), k = neighbours.size(-1);
-  const at::Tensor gathered =
-      points.gather(1, neighbours.reshape({b, n * k, 1}).expand({b, n * k, 3})).view({b, n, k, 3});
-  return gathered - points.unsqueeze(2);
+  return GatherNeighbours(points, neighbours) - points.unsqueeze(2);
+}
+
+at::Tensor FeatureNeighbours(const at::Tensor& features, int64_t k) {
+  TORCH_CHECK(k < features.size(1), "FeatureNeighbours: k = ", k, " needs more than ",
+              features.size(1), " rows");
+  torch::NoGradGuard no_grad;
+  const at::Tensor f = features.detach();
+  const at::Tensor sq = f.square().sum(-1);  // (B, N)
+  at::Tensor d = sq.unsqueeze(2) + sq.unsqueeze(1) - 2.0 * at::matmul(f, f.transpose(1, 2));
+  d.diagonal(0, 1, 2).fill_(std::numeric_limits<float>::infinity());
+  return std::get<1>(d.topk(k, -1, /*largest=*/false, /*sorted=*/true));
 }
 
 absl::Status PoseTransferNetOptions::Validate() const {
@@ -140,6 +156,10 @@ absl::Status PoseTransferNetOptions::Validate() const {
   }
   if (surface_samples != 0 && surface_samples < 16) {
     return absl::InvalidArgumentError("surface_samples must be 0 (read the vertices) or >= 16");
+  }
+  if (keypoint_context_layers < 0 || (keypoint_context_layers > 0 && keypoint_neighbours == 0)) {
+    return absl::InvalidArgumentError(
+        "keypoint_context_layers must be >= 0, and needs keypoint_neighbours > 0");
   }
   if (facing_check && keypoint_neighbours == 0) {
     return absl::InvalidArgumentError(
@@ -212,6 +232,10 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
     keypoint_edges_ = register_module("keypoint_edges", Mlp({6, l, l}));
     keypoint_encoder_ = register_module("keypoint_encoder", Mlp({3 + l, 2 * l, g}));
   }
+  for (int i = 0; i < options.keypoint_context_layers; ++i) {
+    keypoint_context_.push_back(
+        register_module("keypoint_context" + std::to_string(i), Mlp({2 * l + 3, l, l})));
+  }
   if (options.keypoint_refinement) {
     keypoint_refine_head_ =
         register_module("keypoint_refine_head", Mlp({l + 3 * k + g, h, h, 4 * k}));
@@ -229,7 +253,10 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
   // Start the refiners at zero offsets: training begins from plain LBS and from the
   // first stage's keypoints.
   torch::NoGradGuard no_grad;
-  for (torch::nn::Sequential* head : {&refine_head_, &keypoint_refine_head_}) {
+  // The context layers start adding nothing: the detector starts as it was without them.
+  std::vector<torch::nn::Sequential*> from_zero = {&refine_head_, &keypoint_refine_head_};
+  for (torch::nn::Sequential& layer : keypoint_context_) from_zero.push_back(&layer);
+  for (torch::nn::Sequential* head : from_zero) {
     if (!*head) continue;
     auto last = (*head)->ptr<torch::nn::LinearImpl>((*head)->size() - 1);
     last->weight.zero_();
@@ -568,10 +595,21 @@ PoseTransferNetImpl::KeypointInputs PoseTransferNetImpl::KeypointFeatures(
   if (options_.keypoint_neighbours == 0) return {aligned, shared.local, shared.global};
   const at::Tensor p = EvenlySpaced(aligned, kKeypointPoints);
   at::Tensor found = neighbours;
-  const at::Tensor edges = std::get<0>(
+  at::Tensor features = std::get<0>(
       keypoint_edges_->forward(EdgeInputs(p, options_.keypoint_neighbours, &found)).max(2));
-  const at::Tensor global = std::get<0>(keypoint_encoder_->forward(at::cat({p, edges}, -1)).max(1));
-  return {p, edges, global, found};
+  const int64_t k = std::min<int64_t>(options_.keypoint_neighbours, p.size(1) - 1);
+  for (torch::nn::Sequential& layer : keypoint_context_) {
+    // Each voter's nearest in feature space: points of the same kind of part, wherever on
+    // the body (DGCNN's dynamic graph), with their offsets in space.
+    const at::Tensor near = FeatureNeighbours(features, k);
+    const at::Tensor f = features.unsqueeze(2).expand({-1, -1, k, -1});
+    const at::Tensor inputs = at::cat(
+        {f, GatherNeighbours(features, near) - f, NeighbourOffsets(p, near) * 10.0}, -1);
+    features = features + std::get<0>(layer->forward(inputs).max(2));
+  }
+  const at::Tensor global =
+      std::get<0>(keypoint_encoder_->forward(at::cat({p, features}, -1)).max(1));
+  return {p, features, global, found};
 }
 
 at::Tensor PoseTransferNetImpl::Skin(const MeshAnalysis& mesh) {

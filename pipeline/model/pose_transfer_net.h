@@ -30,6 +30,12 @@ struct PoseTransferNetOptions {
   /// kKeypointPoints points: max over the k nearest of an MLP of (p, q - p)). 0 = the
   /// detector reads the shared per-point encoder (the format of models without it).
   int keypoint_neighbours = 16;
+  /// Context layers of the detector's edge encoder (DGCNN-style, each over every voter's
+  /// keypoint_neighbours nearest in feature space: max over them of an MLP of (f, g - f,
+  /// q - p), added to the features, its last layer starting at zero so a model given more
+  /// layers starts as it was). They widen what a voter sees past its own patch of surface.
+  /// 0 = none (models made before this option); needs keypoint_neighbours > 0.
+  int keypoint_context_layers = 0;
   /// Points (evenly spaced in input order) and neighbours of the facing network's edge
   /// features (also the values of models made before these were options).
   int facing_points = 256;
@@ -297,6 +303,7 @@ class PoseTransferNetImpl : public torch::nn::Module {
   torch::nn::Sequential facing_edges_{nullptr}, facing_encoder_{nullptr}, facing_head_{nullptr};
   torch::nn::Sequential keypoint_edges_{nullptr}, keypoint_encoder_{nullptr},
       keypoint_refine_head_{nullptr}, facing_check_head_{nullptr};
+  std::vector<torch::nn::Sequential> keypoint_context_;  // options_.keypoint_context_layers
   torch::nn::Sequential local_{nullptr}, global_{nullptr}, keypoint_head_{nullptr},
       twist_head_{nullptr}, skin_head_{nullptr}, refine_head_{nullptr};
 };
@@ -351,6 +358,13 @@ at::Tensor EdgeInputs(const at::Tensor& points, int64_t k, at::Tensor* neighbour
 /// Offsets (B, N, k, 3) from each point of `points` (B, N, 3) to its `neighbours`
 /// (B, N, k indices, e.g. from NearestNeighbours).
 at::Tensor NeighbourOffsets(const at::Tensor& points, const at::Tensor& neighbours);
+
+/// Rows (B, N, k, C) of `values` (B, N, C) at `neighbours` (B, N, k indices).
+at::Tensor GatherNeighbours(const at::Tensor& values, const at::Tensor& neighbours);
+
+/// Each row's k nearest other rows of `features` (B, N, C) by Euclidean distance (B, N, k
+/// indices; exact, no gradient). Requires k < N.
+at::Tensor FeatureNeighbours(const at::Tensor& features, int64_t k);
 
 /// `mlp` (its first module a Linear) applied to the rows of cat(parts, -1), where each
 /// part is per point (B, N, C_i) or per mesh (B, C_i, repeated for every point), without

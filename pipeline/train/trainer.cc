@@ -231,6 +231,9 @@ std::string TrainConfig::ToJson() const {
   if (loss.labelled_self > 0) j["loss"]["labelled_self"] = loss.labelled_self;
   if (freeze_detector) j["freeze_detector"] = true;
   if (net.keypoint_refinement) j["network"]["keypoint_refinement"] = true;
+  if (net.keypoint_context_layers > 0) {
+    j["network"]["keypoint_context_layers"] = net.keypoint_context_layers;
+  }
   if (net.facing_check) {
     j["network"]["facing_check"] = true;
     j["loss"]["facing_check"] = loss.facing_check;
@@ -315,6 +318,8 @@ std::string TrainCommand(const TrainConfig& config) {
   add("facing_neighbours", config.net.facing_neighbours, preset->net.facing_neighbours);
   add("surface_samples", config.net.surface_samples, preset->net.surface_samples);
   add("keypoint_refinement", config.net.keypoint_refinement, preset->net.keypoint_refinement);
+  add("keypoint_context_layers", config.net.keypoint_context_layers,
+      preset->net.keypoint_context_layers);
   add("facing_check", config.net.facing_check, preset->net.facing_check);
   if (!config.init_from.empty()) absl::StrAppend(&command, " --init_from ", config.init_from);
   if (config.freeze_detector) absl::StrAppend(&command, " --freeze_detector");

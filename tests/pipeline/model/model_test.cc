@@ -290,6 +290,7 @@ TEST(Losses, GradientsReachEveryNetwork) {
   const TrainingBatch batch = SampleBatch(set, 2, 128, {}, rng);
   PoseTransferNetOptions options{16, 32, 32};
   options.keypoint_refinement = true;
+  options.keypoint_context_layers = 1;
   options.facing_check = true;
   PoseTransferNet net(Humanoid24Tree(), options);
   torch::optim::SGD sgd(net->parameters(), 0.01);
@@ -423,6 +424,54 @@ TEST(PoseTransferNet, KeypointRefinementStartsAsTheIdentity) {
   }
   const MeshAnalysis after = net->Analyze(points, facing);
   EXPECT_GT((after.keypoints - after.coarse_keypoints).abs().max().item<double>(), 1e-4);
+}
+
+// Context layers added to a detector start adding nothing (a model given them with
+// --init_from starts as it was) and then learn.
+TEST(PoseTransferNet, KeypointContextLayersStartAsTheIdentity) {
+  torch::manual_seed(3);
+  const at::Tensor points = at::rand({2, 200, 3}) - 0.5;
+  const at::Tensor facing = at::tensor({1.0f, 0.0f, 0.6f, 0.8f}).view({2, 2});
+  PoseTransferNet plain(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+  PoseTransferNetOptions options{16, 32, 32};
+  options.keypoint_context_layers = 2;
+  PoseTransferNet net(Humanoid24Tree(), options);
+  {
+    torch::NoGradGuard no_grad;
+    const auto from = plain->named_parameters();
+    int copied = 0;
+    for (auto& p : net->named_parameters()) {
+      if (const at::Tensor* source = from.find(p.key())) {
+        p.value().copy_(*source);
+        ++copied;
+      }
+    }
+    EXPECT_EQ(copied, static_cast<int>(from.size()));
+    EXPECT_EQ(net->named_parameters().size(), from.size() + 2 * 4);  // 2 layers of 2 Linear
+  }
+  const at::Tensor expected = plain->Analyze(points, facing).keypoints;
+  EXPECT_LT((net->Analyze(points, facing).keypoints - expected).abs().max().item<double>(), 1e-6);
+  torch::optim::SGD sgd(net->parameters(), 0.05);
+  const at::Tensor target = expected.detach() + 0.05;
+  for (int step = 0; step < 3; ++step) {
+    sgd.zero_grad();
+    (net->Analyze(points, facing).keypoints - target).square().sum().backward();
+    sgd.step();
+  }
+  const at::Tensor last = net->named_parameters()["keypoint_context1.2.weight"];
+  EXPECT_GT(last.abs().max().item<double>(), 0.0);
+  EXPECT_GT((net->Analyze(points, facing).keypoints - expected).abs().max().item<double>(), 1e-4);
+}
+
+TEST(PoseTransferNet, FeatureNeighboursMatchBruteForce) {
+  torch::manual_seed(5);
+  const at::Tensor features = at::rand({2, 150, 20});
+  const at::Tensor found = FeatureNeighbours(features, 6);
+  ASSERT_EQ(found.sizes(), (std::vector<int64_t>{2, 150, 6}));
+  const at::Tensor f = features.to(at::kDouble);
+  const at::Tensor expected = std::get<1>(at::cdist(f, f).sort(-1)).narrow(-1, 1, 6);
+  EXPECT_TRUE(found.equal(expected));
+  EXPECT_THROW(FeatureNeighbours(features.narrow(1, 0, 6), 6), c10::Error);  // k < N
 }
 
 // The refiner deforms a mesh without moving it, whatever its weights (trained models, whose
@@ -849,6 +898,7 @@ TEST(ModelRepository, NetworkSettingsTravelInTheManifest) {
   options.facing_neighbours = 4;
   options.surface_samples = 512;
   options.keypoint_refinement = true;
+  options.keypoint_context_layers = 2;
   options.facing_check = true;
   PoseTransferNet net(Humanoid24Tree(), options);
   PT_ASSERT_OK_AND_ASSIGN(const PublishedModel v1, PublishModelVersion(root, "h", net, "{}", "{}"));
@@ -857,6 +907,7 @@ TEST(ModelRepository, NetworkSettingsTravelInTheManifest) {
   EXPECT_EQ(loaded.net->options().facing_neighbours, 4);
   EXPECT_EQ(loaded.net->options().surface_samples, 512);
   EXPECT_TRUE(loaded.net->options().keypoint_refinement);
+  EXPECT_EQ(loaded.net->options().keypoint_context_layers, 2);
   EXPECT_TRUE(loaded.net->options().facing_check);
   const std::string manifest_path = v1.directory + "/manifest.json";
   PT_ASSERT_OK_AND_ASSIGN(const std::string text, ReadFileBytes(manifest_path, 1 << 20));
@@ -865,6 +916,7 @@ TEST(ModelRepository, NetworkSettingsTravelInTheManifest) {
   manifest["network"].erase("facing_neighbours");
   manifest["network"].erase("surface_samples");
   manifest["network"].erase("keypoint_refinement");
+  manifest["network"].erase("keypoint_context_layers");
   manifest["network"].erase("facing_check");
   ASSERT_TRUE(WriteFileAtomically(manifest_path, manifest.dump()).ok());
   PT_ASSERT_OK_AND_ASSIGN(LoadedModel old, LoadModelVersion(v1.directory));
@@ -872,8 +924,10 @@ TEST(ModelRepository, NetworkSettingsTravelInTheManifest) {
   EXPECT_EQ(old.net->options().facing_neighbours, 8);
   EXPECT_EQ(old.net->options().surface_samples, 0);  // older models read the vertices
   EXPECT_FALSE(old.net->options().keypoint_refinement);
+  EXPECT_EQ(old.net->options().keypoint_context_layers, 0);
   EXPECT_FALSE(old.net->options().facing_check);
-  for (const auto& [key, bad] : {std::pair{"facing_points", 3}, {"surface_samples", 8}}) {
+  for (const auto& [key, bad] : {std::pair{"facing_points", 3}, {"surface_samples", 8},
+                                 {"keypoint_context_layers", -1}}) {
     nlohmann::json damaged = manifest;
     damaged["network"][key] = bad;
     ASSERT_TRUE(WriteFileAtomically(manifest_path, damaged.dump()).ok());
