@@ -4,6 +4,7 @@
 #include "client/commands.h"
 #include "client/input_mesh.h"
 #include "client/response_conversion.h"
+#include "client/rig_file.h"
 #include "client/server_connection.h"
 #include "client/weights_file.h"
 #include "pipeline/codec/gltf_scene.h"
@@ -47,6 +48,12 @@ int RunAnalyze(const CliOptions& o, const std::vector<std::string>& args) {
   if (!o.weights.empty()) {
     if (absl::Status s = WriteWeightsFile(o.weights, rig->joint_names, rig->weights); !s.ok()) {
       return Fail(kFile, absl::StrCat(o.weights, ": ", s.message()));
+    }
+  }
+  if (!o.rig_out.empty()) {
+    const RigFile file{rig->joint_names, rig->joints, rig->joint_names, rig->weights};
+    if (absl::Status s = WriteRigFile(o.rig_out, file); !s.ok()) {
+      return Fail(kFile, absl::StrCat(o.rig_out, ": ", s.message()));
     }
   }
   std::printf("%s: %lld vertices rigged to %zu joints (model %s/%lld, %.0f ms on the server)\n",

@@ -36,6 +36,16 @@ ABSL_FLAG(int32_t, fit_steps, -1,
           "target's keypoints are moved until the result overlays the target; closer results, "
           "about 10 ms a step on the server");
 ABSL_FLAG(std::string, weights, "", "also write the skinning weights: W.csv or W.npy (V x K)");
+ABSL_FLAG(std::string, source_rig, "",
+          "the source's own rig, a JSON file of its joints (model joint names -> x, y, z in the "
+          "file's frame) and optionally its weights (name -> one per vertex), used in place of "
+          "the detected ones (written by analyze --rig_out)");
+ABSL_FLAG(std::string, target_rig, "",
+          "the target's own joints, a JSON rig file as --source_rig (its weights are not sent: a "
+          "target's are not used)");
+ABSL_FLAG(std::string, rig_out, "",
+          "analyze: also write the predicted joints and weights as a JSON rig file "
+          "(for --source_rig / --target_rig)");
 ABSL_FLAG(std::string, preview, "", "also render source | target | result to this PNG");
 ABSL_FLAG(std::string, bvh, "", "motion: also write the transferred joint rotations as BVH");
 ABSL_FLAG(double, fps, 30, "motion: frames per second of glTF animations and of the BVH");
@@ -66,19 +76,21 @@ const std::vector<Command>& Commands() {
        "Writes SOURCE (whose identity and shape are kept) in the pose of TARGET.\n"
        "Inputs and OUT: .obj .ply .drc .glb .gltf. OUT keeps SOURCE's vertex order. A glTF OUT of\n"
        "a glTF SOURCE keeps its rig, materials and UVs; of any other SOURCE it carries the\n"
-       "predicted skeleton and weights as a skin.",
-       {"o", "weights", "preview", "model", "version", "up", "forward", "source_forward", "target_forward", "keep_orientation", "fit_steps", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
+       "predicted skeleton and weights as a skin. A rigged character's own joints (and a\n"
+       "source's weights) replace the predicted ones with --source_rig / --target_rig.",
+       {"o", "weights", "preview", "source_rig", "target_rig", "model", "version", "up", "forward", "source_forward", "target_forward", "keep_orientation", "fit_steps", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"motion", RunMotion, "motion SOURCE TARGET... -o OUT_DIR", "one frame per target pose (+ BVH)",
        "Writes OUT_DIR/frame_NNNN.EXT, SOURCE in the pose of each target, with a progress bar.\n"
        "A TARGET is a mesh file, a folder of mesh files (sorted by name), or a glTF file with an\n"
        "animation (sampled at --fps). The source is analysed once on the server.",
-       {"o", "format", "bvh", "fps", "batch", "model", "version", "up", "forward", "source_forward", "target_forward",
+       {"o", "format", "bvh", "fps", "batch", "source_rig", "model", "version", "up", "forward", "source_forward", "target_forward",
         "keep_orientation", "fit_steps",
         "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"analyze", RunAnalyze, "analyze MESH -o OUT.glb", "an automatic rig (glTF skin)",
        "Writes MESH with its predicted skeleton and skinning weights as a glTF skin\n"
-       "(JOINTS_0 / WEIGHTS_0): an automatic rig.",
-       {"o", "weights", "model", "version", "up", "forward", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
+       "(JOINTS_0 / WEIGHTS_0): an automatic rig. --rig_out also writes it as a JSON rig\n"
+       "file, which transfer and motion take back (corrected, or as it is) with --source_rig.",
+       {"o", "weights", "rig_out", "model", "version", "up", "forward", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"models", RunModels, "models", "the server's models and their states", "Lists every model version on the server and its state.",
        {"server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"health", RunHealth, "health [--model NAME]", "is the server (or a model) serving",
@@ -146,6 +158,9 @@ CliOptions OptionsFromFlags(pipeline::UpAxis up, std::string token) {
   o.fit_steps = absl::GetFlag(FLAGS_fit_steps);
   o.weights = absl::GetFlag(FLAGS_weights);
   o.preview = absl::GetFlag(FLAGS_preview);
+  o.source_rig = absl::GetFlag(FLAGS_source_rig);
+  o.target_rig = absl::GetFlag(FLAGS_target_rig);
+  o.rig_out = absl::GetFlag(FLAGS_rig_out);
   o.bvh = absl::GetFlag(FLAGS_bvh);
   o.fps = absl::GetFlag(FLAGS_fps);
   o.batch = absl::GetFlag(FLAGS_batch);

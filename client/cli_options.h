@@ -27,6 +27,9 @@ struct CliOptions {
   int fit_steps = -1;                      // surface fit steps (server-side; -1: its default)
   std::string out;                         // -o: output file (or folder for motion)
   std::string weights;                     // optional .csv / .npy of skinning weights
+  // Rig files (rig_file.h): sent with the source / target (transfer; motion: the source);
+  // analyze: written (rig_out).
+  std::string source_rig, target_rig, rig_out;
   std::string preview;                     // optional PNG: source | target | result
   std::string bvh;                         // motion: optional BVH of the joint rotations
   double fps = 30;                         // motion: frame rate of BVH and glTF sampling

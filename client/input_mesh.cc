@@ -2,6 +2,8 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "client/response_conversion.h"
+#include "client/rig_file.h"
 #include "pipeline/codec/draco_codec.h"
 #include "pipeline/codec/mesh_file.h"
 
@@ -48,6 +50,24 @@ absl::Status FillUpload(const pipeline::Mesh& mesh, const pipeline::MeshOrientat
   if (orientation.forward.has_value()) {
     out.set_forward_axis(static_cast<v1::UpAxis>(static_cast<int>(*orientation.forward) + 1));
   }
+  return absl::OkStatus();
+}
+
+absl::Status AttachRigFile(const std::string& path, int64_t vertices, bool source, v1::Mesh& out) {
+  absl::StatusOr<RigFile> rig = ReadRigFile(path);
+  if (!rig.ok()) return rig.status();
+  if (!source) {
+    if (rig->joint_names.empty()) {
+      return absl::InvalidArgumentError(absl::StrCat(path, ": no \"joints\" (a target's rig is its joints)"));
+    }
+    rig->weight_names.clear();
+    rig->weights.resize(0, 0);
+  }
+  if (!rig->weight_names.empty() && rig->weights.rows() != vertices) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ": weights for ", rig->weights.rows(),
+                                                   " vertices, but the mesh has ", vertices));
+  }
+  *out.mutable_rig() = RigToProto(*rig);
   return absl::OkStatus();
 }
 

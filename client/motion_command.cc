@@ -91,6 +91,13 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
   if (absl::Status s = FillUpload(source->mesh, {o.up, o.source_forward}, *request.mutable_source()); !s.ok()) {
     return Fail(kFile, absl::StrCat(args[0], ": ", s.message()));
   }
+  if (!o.source_rig.empty()) {
+    if (absl::Status s = AttachRigFile(o.source_rig, source->mesh.num_vertices(), /*source=*/true,
+                                      *request.mutable_source());
+        !s.ok()) {
+      return Fail(kFile, std::string(s.message()));
+    }
+  }
   request.mutable_options()->set_keep_source_orientation(o.keep_orientation);
   if (o.fit_steps != -1) request.mutable_options()->set_fit_steps(o.fit_steps);
   BvhRecorder bvh{pipeline::UpAxisToYUp(o.up)};

@@ -82,4 +82,22 @@ std::string FacingWarning(const v1::Facing& facing, const std::string& what,
       facing.opposite_probability(), flag);
 }
 
+v1::Rig RigToProto(const RigFile& rig) {
+  v1::Rig out;
+  if (!rig.joint_names.empty()) {
+    v1::Keypoints& joints = *out.mutable_joints();
+    for (size_t j = 0; j < rig.joint_names.size(); ++j) {
+      joints.add_joint_names(rig.joint_names[j]);
+      for (int c = 0; c < 3; ++c) joints.add_positions(rig.joints(static_cast<Eigen::Index>(j), c));
+    }
+  }
+  if (!rig.weight_names.empty()) {
+    v1::SkinningWeights& weights = *out.mutable_weights();
+    for (const std::string& name : rig.weight_names) weights.add_joint_names(name);
+    weights.set_num_vertices(static_cast<int32_t>(rig.weights.rows()));
+    weights.mutable_dense()->Add(rig.weights.data(), rig.weights.data() + rig.weights.size());
+  }
+  return out;
+}
+
 }  // namespace posetransfer::client

@@ -1,4 +1,5 @@
-// Server answers (posetransfer.v1 messages) as the matrices the CLI writes to files.
+// Server answers (posetransfer.v1 messages) as the matrices the CLI writes to files, and
+// the rig files it sends as v1::Rig.
 #ifndef POSETRANSFER_CLIENT_RESPONSE_CONVERSION_H_
 #define POSETRANSFER_CLIENT_RESPONSE_CONVERSION_H_
 
@@ -9,6 +10,7 @@
 
 #include "absl/status/statusor.h"
 #include "pipeline/codec/gltf_scene.h"
+#include "client/rig_file.h"
 #include "pipeline/codec/vertex_attribute.h"
 #include "posetransfer/v1/posetransfer.pb.h"
 
@@ -32,6 +34,10 @@ absl::StatusOr<pipeline::GltfRig> RigFromResponse(const v1::Keypoints& keypoints
 /// The same from the weights message.
 absl::StatusOr<pipeline::GltfRig> RigFromResponse(const v1::Keypoints& keypoints,
                                                   const v1::SkinningWeights& weights);
+
+/// A rig file as the request's v1::Rig of a mesh: its joints, and its weights dense over
+/// their joint names (either may be absent).
+v1::Rig RigToProto(const RigFile& rig);
 
 /// Share of an estimated facing's probability its opposite must hold for FacingWarning.
 inline constexpr double kUncertainFacingShare = 0.1;

@@ -2,8 +2,9 @@
 add_library(posetransfer_server_requests request_decoding.cc status_conversion.cc)
 target_include_directories(posetransfer_server_requests PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posetransfer_server_requests
-  PUBLIC posetransfer_proto posetransfer_geometry gRPC::grpc++ absl::status absl::statusor
-  PRIVATE posetransfer_codec absl::strings)
+  PUBLIC posetransfer_proto posetransfer_geometry posetransfer_data gRPC::grpc++ absl::status
+    absl::statusor
+  PRIVATE posetransfer_codec posetransfer_given_rig posetransfer_common absl::strings)
 if(NOT POSETRANSFER_WITH_TORCH)
   return()
 endif()

@@ -4,10 +4,14 @@
 #define POSETRANSFER_SERVER_REQUEST_DECODING_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "pipeline/geometry/canonical_frame.h"
+#include "pipeline/codec/vertex_attribute.h"
+#include "pipeline/data/mesh_record.h"
 #include "pipeline/geometry/mesh.h"
 #include "posetransfer/v1/posetransfer.pb.h"
 
@@ -32,6 +36,23 @@ struct DecodedMesh {
 /// sub-field attached (status_conversion.h).
 absl::StatusOr<DecodedMesh> DecodeMesh(const v1::Mesh& in, const std::string& field,
                                        const RequestLimits& limits);
+
+/// A mesh's own rig from a request (v1::Rig), over a model's joints.
+struct DecodedRig {
+  std::optional<pipeline::Keypoints> joints;         // K by 3, the model's joint order,
+                                                     // the mesh's frame and units
+  std::optional<pipeline::AttributeValues> weights;  // #V by K, the model's joint order
+};
+
+/// The rig at request field `field` (e.g. "source.rig") of a mesh with `vertices`
+/// vertices, for a model whose joints are `joint_names` of skeleton `tree`; `source`
+/// false for a target, whose weights are refused. InvalidArgument naming the sub-field
+/// (".joints" or ".weights") for unknown, repeated or (joints) missing joint names,
+/// sizes that do not match, non-finite positions, and weights that ValidateGivenWeights
+/// refuses.
+absl::StatusOr<DecodedRig> DecodeRig(const v1::Rig& in, const std::vector<std::string>& joint_names,
+                                     const std::string& tree, int64_t vertices, bool source,
+                                     const std::string& field);
 
 struct OutputFormat {
   v1::WeightsFormat weights = v1::WEIGHTS_FORMAT_SPARSE;

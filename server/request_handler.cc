@@ -70,10 +70,15 @@ void FillRotations(const pipeline::RunnerResult& r, const std::vector<std::strin
 }
 
 void FillFacing(const pipeline::FacingReport& facing, v1::Facing& out) {
-  // The service takes no keypoints, so no facing comes from them; counted as given.
-  out.set_origin(facing.origin == pipeline::FacingReport::Origin::kEstimated
-                     ? v1::Facing::ORIGIN_ESTIMATED
-                     : v1::Facing::ORIGIN_GIVEN);
+  switch (facing.origin) {
+    case pipeline::FacingReport::Origin::kGiven: out.set_origin(v1::Facing::ORIGIN_GIVEN); break;
+    case pipeline::FacingReport::Origin::kFromKeypoints:
+      out.set_origin(v1::Facing::ORIGIN_RIG);
+      break;
+    case pipeline::FacingReport::Origin::kEstimated:
+      out.set_origin(v1::Facing::ORIGIN_ESTIMATED);
+      break;
+  }
   for (int c = 0; c < 3; ++c) out.add_forward(static_cast<float>(facing.forward(c)));
   out.set_probability(static_cast<float>(facing.probability));
   out.set_opposite_probability(static_cast<float>(facing.opposite));
@@ -148,8 +153,10 @@ absl::StatusOr<std::shared_ptr<const AnalysisResult>> AnalyzeMesh(
   const bool use_cache = role == AnalysisRole::kSource;
   std::string key;
   if (use_cache) {
+    // A rig's bytes follow the mesh's: the same mesh with another rig is another analysis.
     key = AnalysisCache::Key(model.name, model.version, proto.up_axis(), proto.forward_axis(),
-                             proto.draco());
+                             proto.has_rig() ? proto.draco() + proto.rig().SerializeAsString()
+                                             : proto.draco());
     if (std::shared_ptr<const AnalysisResult> hit = cache.Find(key)) {
       metrics.Increment("posetransfer_analysis_cache_total", {{"result", "hit"}});
       timings.set_source_cache_hit(true);
@@ -157,7 +164,15 @@ absl::StatusOr<std::shared_ptr<const AnalysisResult>> AnalyzeMesh(
     }
     metrics.Increment("posetransfer_analysis_cache_total", {{"result", "miss"}});
   }
-  absl::StatusOr<AnalysisResult> a = model.runner->Analyze(mesh.mesh, mesh.orientation, role);
+  DecodedRig rig;
+  if (proto.has_rig()) {
+    PT_ASSIGN_OR_RETURN(rig, DecodeRig(proto.rig(), model.runner->joint_names(),
+                                       model.runner->tree(), mesh.mesh.num_vertices(),
+                                       role == AnalysisRole::kSource, field + ".rig"));
+  }
+  absl::StatusOr<AnalysisResult> a =
+      model.runner->Analyze(mesh.mesh, mesh.orientation, role,
+                            rig.joints ? &*rig.joints : nullptr, rig.weights ? &*rig.weights : nullptr);
   if (!a.ok()) return WithField(a.status(), field);
   auto shared = std::make_shared<const AnalysisResult>(*std::move(a));
   if (use_cache) cache.Insert(key, shared);

@@ -98,6 +98,7 @@ if(POSETRANSFER_WITH_TORCH)
       client/pose_sources_test.cc
       client/progress_bar_test.cc
       client/response_conversion_test.cc
+      client/rig_file_test.cc
       client/weights_file_test.cc
     LIBS posetransfer_client)
   # npm packages of the independent Node.js clients, installed once for the tests below.
@@ -156,7 +157,7 @@ if(POSETRANSFER_FUZZ)
   add_executable(request_fuzzer fuzz/request_fuzzer.cc)
   target_compile_options(request_fuzzer PRIVATE -fsanitize=fuzzer)
   target_link_options(request_fuzzer PRIVATE -fsanitize=fuzzer)
-  target_link_libraries(request_fuzzer PRIVATE posetransfer_server_requests)
+  target_link_libraries(request_fuzzer PRIVATE posetransfer_server_requests posetransfer_skeleton)
   file(MAKE_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/fuzz-corpus-request")
   add_test(NAME request_fuzz
     COMMAND request_fuzzer -seed=1 -max_total_time=30 -rss_limit_mb=2048

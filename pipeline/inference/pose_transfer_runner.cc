@@ -128,34 +128,6 @@ FacingReport ReportFacing(const MeshAnalysis& m, const CanonicalFrame& frame, bo
   return report;
 }
 
-// OK where `weights` can stand for a source's skinning weights: `vertices` rows of
-// `joints` finite, non-negative values each summing to 1 (within kGivenWeightsSumTolerance).
-absl::Status ValidateGivenWeights(const AttributeValues& weights, int64_t vertices,
-                                  int64_t joints, AnalysisRole role) {
-  if (role != AnalysisRole::kSource) {
-    return absl::InvalidArgumentError(
-        "given skinning weights are a source's: analyse the mesh as AnalysisRole::kSource");
-  }
-  if (weights.rows() != vertices || weights.cols() != joints) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("given skinning weights: ", weights.rows(), " by ", weights.cols(),
-                     ", but the mesh has ", vertices, " vertices and the skeleton ", joints,
-                     " joints (one row per vertex, one column per joint)"));
-  }
-  if (!weights.allFinite() || (weights.array() < 0).any()) {
-    return absl::InvalidArgumentError(
-        "given skinning weights hold negative, NaN or infinite values");
-  }
-  for (Eigen::Index i = 0; i < weights.rows(); ++i) {
-    const float sum = weights.row(i).sum();
-    if (std::abs(sum - 1.0f) > kGivenWeightsSumTolerance) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("given skinning weights: vertex ", i, "'s sum to ", sum, ", not 1"));
-    }
-  }
-  return absl::OkStatus();
-}
-
 // Given weights (V by K) as the (1, V, K) tensor the transfer reads, each row renormalised.
 at::Tensor WeightsTensor(const AttributeValues& weights) {
   const at::Tensor w =
@@ -241,15 +213,14 @@ absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Me
   PT_RETURN_IF_ERROR(mesh.Validate(limits));
   const int64_t joints = net->tree().num_joints();
   if (weights_given != nullptr) {
-    PT_RETURN_IF_ERROR(ValidateGivenWeights(*weights_given, mesh.num_vertices(), joints, role));
+    if (role != AnalysisRole::kSource) {
+      return absl::InvalidArgumentError(
+          "given skinning weights are a source's: analyse the mesh as AnalysisRole::kSource");
+    }
+    PT_RETURN_IF_ERROR(ValidateGivenWeights(*weights_given, mesh.num_vertices(), joints));
   }
-  if (keypoints != nullptr && keypoints->rows() != joints) {
-    return absl::InvalidArgumentError(absl::StrCat("given keypoints: ", keypoints->rows(),
-                                                   " rows, but ", net->tree().name(), " has ",
-                                                   joints, " joints (one row each)"));
-  }
-  if (keypoints != nullptr && !keypoints->allFinite()) {
-    return absl::InvalidArgumentError("given keypoints hold NaN or infinite coordinates");
+  if (keypoints != nullptr) {
+    PT_RETURN_IF_ERROR(ValidateGivenKeypoints(*keypoints, joints, net->tree().name()));
   }
   PT_ASSIGN_OR_RETURN(CanonicalFrame frame, FitCanonicalFrame(mesh.V, orientation.up));
   std::optional<Eigen::Vector2d> yaw;

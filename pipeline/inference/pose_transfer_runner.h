@@ -19,14 +19,13 @@
 #include "pipeline/data/mesh_record.h"
 #include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/geometry/mesh.h"
+#include "pipeline/inference/given_rig.h"
 
 namespace posetransfer::pipeline {
 
 /// The most RunnerOptions::keypoint_readings and ::keypoint_subsets.
 inline constexpr int kMaxKeypointReadings = 8;
 inline constexpr int kMaxKeypointSubsets = 4;
-/// How far from 1 a row of given skinning weights may sum (PoseTransferRunner::Analyze).
-inline constexpr float kGivenWeightsSumTolerance = 1e-3f;
 
 /// The keypoint subsets a model of skeleton `tree` reads unless told otherwise: 2 for
 /// humanoid-24 (its real characters gain: the README's "Keypoint readings and subsets"),
@@ -176,7 +175,7 @@ class PoseTransferRunner {
   /// `keypoints` (K by 3, the mesh's frame and units, joint_names() order), when given, are
   /// the mesh's joints as its rig has them: they replace the detected keypoints (and, unless
   /// the orientation says it, the facing estimate). InvalidArgument unless they are K
-  /// finite rows.
+  /// finite rows (ValidateGivenKeypoints).
   /// `weights` (#V by K, joint_names() order), when given for a source, are its rig's
   /// skinning weights: they replace the skinning network's in the result and in transfers
   /// (joint placement still reads the network's). InvalidArgument for a target, or

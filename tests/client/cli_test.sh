@@ -73,12 +73,29 @@ done
 gltf_check inspect "$work/out.glb" --vertices "$src_vertices" --joints 24
 
 # analyze: an automatic rig, loaded with its skin by the independent reader.
-expect_code 0 cli analyze "$tgt" -o "$work/rig.glb" --weights "$work/rig.csv"
+expect_code 0 cli analyze "$tgt" -o "$work/rig.glb" --weights "$work/rig.csv" \
+  --rig_out "$work/rig.json"
 gltf_check inspect "$work/rig.glb" --vertices "$tgt_vertices" --joints 24 > "$work/out.txt"
 grep -q '"skins":1' "$work/out.txt"
 # A rigged GLB source keeps its rig in a GLB result.
 expect_code 0 cli transfer "$work/rig.glb" "$src" -o "$work/kept.glb"
 gltf_check inspect "$work/kept.glb" --vertices "$tgt_vertices" --joints 24
+# Rig files: the source's predicted rig (analyze --rig_out) sent back as its own stands
+# for what the server reads of it (the same result within 1% of the diagonal); a target
+# takes a rig file's joints; broken or mismatched files are refused.
+expect_code 0 cli analyze "$src" -o "$work/src_rig.glb" --rig_out "$work/src_rig.json"
+grep -q '"joints":{"pelvis":\[' "$work/src_rig.json"
+expect_code 0 cli transfer "$src" "$tgt" -o "$work/rigged.obj" --source_rig "$work/src_rig.json"
+expect_code 0 meshtool compare "$work/ref.obj" "$work/rigged.obj" --tolerance 0.01
+expect_code 0 cli transfer "$src" "$tgt" -o "$work/rigged_both.obj" \
+  --source_rig "$work/src_rig.json" --target_rig "$work/rig.json"
+expect_code 3 cli transfer "$src" "$tgt" -o "$work/x.obj" --source_rig "$work/rig.json"
+grep -q "weights for $tgt_vertices vertices, but the mesh has $src_vertices" "$work/err.txt"
+sed 's/"pelvis"/"hips"/' "$work/src_rig.json" > "$work/bad_rig.json"
+expect_code 4 cli transfer "$src" "$tgt" -o "$work/x.obj" --source_rig "$work/bad_rig.json"
+grep -q "source.rig.joints: unknown joint 'hips'" "$work/err.txt"
+echo '{"joints": {"pelvis": [0, 1]}}' > "$work/bad_rig.json"
+expect_code 3 cli transfer "$src" "$tgt" -o "$work/x.obj" --target_rig "$work/bad_rig.json"
 
 # motion: files and a folder, one frame per target in order, with BVH.
 mkdir -p "$work/poses"

@@ -1,5 +1,5 @@
 // libFuzzer target for the request path: wire bytes -> TransferRequest -> decoded and
-// checked meshes and output options -> the gRPC status a client would get.
+// checked meshes, rigs and output options -> the gRPC status a client would get.
 // Built when the compiler is clang (scripts/test.sh --sanitize builds and runs it).
 #include <cstddef>
 #include <cstdint>
@@ -7,6 +7,7 @@
 
 #include "google/rpc/error_details.pb.h"
 #include "google/rpc/status.pb.h"
+#include "pipeline/skeleton/standard_trees.h"
 #include "posetransfer/v1/posetransfer.pb.h"
 #include "server/request_decoding.h"
 #include "server/status_conversion.h"
@@ -46,8 +47,27 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const auto decoded = DecodeMesh(*mesh, field, limits);
     if (!decoded.ok()) {
       CheckRefusal(decoded.status());
-    } else if (!decoded->mesh.Validate({.max_vertices = limits.max_vertices}).ok()) {
+      continue;
+    }
+    if (!decoded->mesh.Validate({.max_vertices = limits.max_vertices}).ok()) {
       std::abort();  // a mesh that comes back must be one the pipeline can use
+    }
+    // A rig that comes back must be one the runner takes: every joint, finite; weights
+    // of every vertex and joint, non-negative, rows summing to 1.
+    const posetransfer::pipeline::KinematicTree& tree = posetransfer::pipeline::Humanoid24Tree();
+    const int64_t v = decoded->mesh.num_vertices();
+    const auto rig = posetransfer::server::DecodeRig(mesh->rig(), tree.joint_names(), tree.name(),
+                                                     v, field[0] == 's', std::string(field) + ".rig");
+    if (!rig.ok()) {
+      CheckRefusal(rig.status());
+      continue;
+    }
+    if (rig->joints && (rig->joints->rows() != 24 || !rig->joints->allFinite())) std::abort();
+    if (rig->weights &&
+        (rig->weights->rows() != v || rig->weights->cols() != 24 ||
+         !rig->weights->allFinite() || (rig->weights->array() < 0).any() ||
+         ((rig->weights->rowwise().sum().array() - 1.0f).abs() > 1e-3f).any())) {
+      std::abort();
     }
   }
   const auto output = posetransfer::server::CheckOutput(request.options().output(), 24, "options.output");

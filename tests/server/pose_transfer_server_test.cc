@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <thread>
 
 #include <Eigen/Geometry>
@@ -315,6 +316,87 @@ TEST_F(ServerTest, DenseWeightsAndRepeatedSourcesHitTheCache) {
   }
 }
 
+// Keypoints message of `positions` (K x 3 floats, the order of `names`) in reverse order,
+// as a rig's joints may come in any order.
+v1::Keypoints ReversedJoints(const v1::Keypoints& keypoints) {
+  v1::Keypoints out;
+  for (int j = keypoints.joint_names_size() - 1; j >= 0; --j) {
+    out.add_joint_names(keypoints.joint_names(j));
+    for (int c = 0; c < 3; ++c) out.add_positions(keypoints.positions(3 * j + c));
+  }
+  return out;
+}
+
+// A source's rig (joints and weights) and a target's (joints) replace what the model reads
+// of them: the answer returns them, says the facings came from them, makes no surface fit
+// for the rigged target, and keeps the rigged source's analysis apart from the plain one's
+// in the cache.
+TEST_F(ServerTest, RigsReplaceTheDetectedKeypointsAndWeights) {
+  Start();
+  const pipeline::Mesh source = Body(2), target = testing::Shuffled(Body(2), 3);
+  v1::TransferRequest plain = Request(source, target);
+  plain.mutable_options()->mutable_output()->set_weights_format(v1::WEIGHTS_FORMAT_DENSE);
+  v1::TransferResponse detected;
+  ASSERT_TRUE(Call(plain, &detected).ok());
+
+  v1::TransferRequest rigged = plain;
+  v1::Rig& source_rig = *rigged.mutable_source()->mutable_rig();
+  *source_rig.mutable_joints() = ReversedJoints(detected.source_keypoints());
+  for (float& p : *source_rig.mutable_joints()->mutable_positions()) p += 0.01f;
+  // Each vertex wholly on one of three joints, named in an order of the rig's own.
+  const std::vector<std::string> names = {"left_knee", "spine1", "head"};
+  v1::SkinningWeights& w = *source_rig.mutable_weights();
+  for (const std::string& n : names) w.add_joint_names(n);
+  w.set_num_vertices(static_cast<int32_t>(source.num_vertices()));
+  w.set_top_k(1);
+  for (int64_t i = 0; i < source.num_vertices(); ++i) {
+    w.add_joints(static_cast<uint32_t>(i % 3));
+    w.add_weights(1.0f);
+  }
+  *rigged.mutable_target()->mutable_rig()->mutable_joints() = detected.target_keypoints();
+  for (float& p : *rigged.mutable_target()->mutable_rig()->mutable_joints()->mutable_positions()) {
+    p *= 1.1f;
+  }
+  v1::TransferResponse given, again;
+  ASSERT_TRUE(Call(rigged, &given).ok());
+  const v1::Keypoints& names_order = detected.source_keypoints();
+  ASSERT_EQ(given.source_keypoints().positions_size(), 24 * 3);
+  for (int i = 0; i < 24 * 3; ++i) {
+    EXPECT_NEAR(given.source_keypoints().positions(i), names_order.positions(i) + 0.01f, 1e-5f);
+    EXPECT_NEAR(given.target_keypoints().positions(i),
+                detected.target_keypoints().positions(i) * 1.1f, 1e-5f);  // no fit
+  }
+  std::vector<int> column;
+  for (const std::string& n : names) {
+    column.push_back(static_cast<int>(
+        std::find(names_order.joint_names().begin(), names_order.joint_names().end(), n) -
+        names_order.joint_names().begin()));
+  }
+  ASSERT_EQ(given.weights().dense_size(), source.num_vertices() * 24);
+  for (int64_t i = 0; i < source.num_vertices(); ++i) {
+    for (int k = 0; k < 24; ++k) {
+      EXPECT_EQ(given.weights().dense(static_cast<int>(i * 24 + k)), k == column[i % 3] ? 1.0f : 0.0f)
+          << i << " " << k;
+    }
+  }
+  EXPECT_EQ(given.source_facing().origin(), v1::Facing::ORIGIN_RIG);
+  EXPECT_EQ(given.target_facing().origin(), v1::Facing::ORIGIN_RIG);
+  const auto deformed = pipeline::DecodeDraco(given.deformed_draco());
+  ASSERT_TRUE(deformed.ok()) << deformed.status();
+  EXPECT_TRUE(deformed->mesh.V.allFinite());
+  EXPECT_NE(given.deformed_draco(), detected.deformed_draco());
+
+  // The cache: the rigged source is found again under its rig, and the same mesh without
+  // one is the plain analysis.
+  EXPECT_FALSE(given.timings().source_cache_hit());
+  ASSERT_TRUE(Call(rigged, &again).ok());
+  EXPECT_TRUE(again.timings().source_cache_hit());
+  EXPECT_EQ(again.deformed_draco(), given.deformed_draco());
+  ASSERT_TRUE(Call(plain, &again).ok());
+  EXPECT_TRUE(again.timings().source_cache_hit());
+  EXPECT_EQ(again.deformed_draco(), detected.deformed_draco());
+}
+
 TEST_F(ServerTest, AnalyzeReturnsKeypointsAndWeights) {
   Start();
   v1::AnalyzeRequest request;
@@ -399,6 +481,94 @@ TEST_F(ServerTest, BadInputGetsTheRightCodeAndNamesTheField) {
     EXPECT_EQ(s.error_code(), grpc::INVALID_ARGUMENT);
     EXPECT_EQ(BadField(s), "options.fit_steps");
     EXPECT_THAT(s.error_message(), HasSubstr("0 (no fit) to 200"));
+  }
+
+  // Rigs: each fault names the rig's field.
+  v1::TransferResponse plain;
+  ASSERT_TRUE(Call(Request(Body(2), Body(2)), &plain).ok());
+  const int32_t vertices = static_cast<int32_t>(Body(2).num_vertices());
+  struct RigCase {
+    std::string name;
+    std::function<void(v1::TransferRequest&)> damage;
+    std::string field, says;
+  };
+  auto dense = [&](v1::TransferRequest& r, float value) {
+    v1::SkinningWeights& w = *r.mutable_source()->mutable_rig()->mutable_weights();
+    w.add_joint_names("pelvis");
+    w.set_num_vertices(vertices);
+    for (int i = 0; i < vertices; ++i) w.add_dense(value);
+  };
+  const std::vector<RigCase> rig_cases = {
+      {"unknown joint",
+       [&](v1::TransferRequest& r) {
+         *r.mutable_source()->mutable_rig()->mutable_joints() = plain.source_keypoints();
+         r.mutable_source()->mutable_rig()->mutable_joints()->set_joint_names(3, "tail");
+       },
+       "source.rig.joints", "unknown joint 'tail'"},
+      {"missing joint",
+       [&](v1::TransferRequest& r) {
+         v1::Keypoints& k = *r.mutable_target()->mutable_rig()->mutable_joints();
+         k = plain.target_keypoints();
+         k.mutable_joint_names()->RemoveLast();
+         for (int c = 0; c < 3; ++c) k.mutable_positions()->RemoveLast();
+       },
+       "target.rig.joints", "missing right_hand"},
+      {"joint twice",
+       [&](v1::TransferRequest& r) {
+         v1::Keypoints& k = *r.mutable_source()->mutable_rig()->mutable_joints();
+         k = plain.source_keypoints();
+         k.set_joint_names(1, "pelvis");
+       },
+       "source.rig.joints", "given twice"},
+      {"nan joint",
+       [&](v1::TransferRequest& r) {
+         v1::Keypoints& k = *r.mutable_source()->mutable_rig()->mutable_joints();
+         k = plain.source_keypoints();
+         k.set_positions(4, std::nanf(""));
+       },
+       "source.rig.joints", "NaN"},
+      {"too few positions",
+       [&](v1::TransferRequest& r) {
+         v1::Keypoints& k = *r.mutable_source()->mutable_rig()->mutable_joints();
+         k = plain.source_keypoints();
+         k.mutable_positions()->RemoveLast();
+       },
+       "source.rig.joints", "3 (x, y, z) per joint"},
+      {"target weights",
+       [&](v1::TransferRequest& r) {
+         *r.mutable_target()->mutable_rig()->mutable_weights() = plain.weights();
+       },
+       "target.rig.weights", "send its joints only"},
+      {"vertex count",
+       [&](v1::TransferRequest& r) {
+         *r.mutable_source()->mutable_rig()->mutable_weights() = plain.weights();
+         r.mutable_source()->mutable_rig()->mutable_weights()->set_num_vertices(vertices + 1);
+       },
+       "source.rig.weights", "num_vertices"},
+      {"rows not summing to 1", [&](v1::TransferRequest& r) { dense(r, 0.5f); },
+       "source.rig.weights", "not 1"},
+      {"negative weight", [&](v1::TransferRequest& r) { dense(r, -1.0f); }, "source.rig.weights",
+       "negative"},
+      {"sparse index out of range",
+       [&](v1::TransferRequest& r) {
+         *r.mutable_source()->mutable_rig()->mutable_weights() = plain.weights();
+         r.mutable_source()->mutable_rig()->mutable_weights()->set_joints(5, 24);
+       },
+       "source.rig.weights", "out of range"},
+      {"dense and sparse",
+       [&](v1::TransferRequest& r) {
+         *r.mutable_source()->mutable_rig()->mutable_weights() = plain.weights();
+         r.mutable_source()->mutable_rig()->mutable_weights()->add_dense(1.0f);
+       },
+       "source.rig.weights", "either dense"},
+  };
+  for (const RigCase& c : rig_cases) {
+    request = Request(Body(2), Body(2));
+    c.damage(request);
+    s = Call(request, &response);
+    EXPECT_EQ(s.error_code(), grpc::INVALID_ARGUMENT) << c.name << ": " << s.error_message();
+    EXPECT_EQ(BadField(s), c.field) << c.name;
+    EXPECT_THAT(s.error_message(), HasSubstr(c.says)) << c.name;
   }
 
   request = Request(Body(2), Body(2));
