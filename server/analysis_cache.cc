@@ -6,9 +6,12 @@
 namespace posetransfer::server {
 
 std::string AnalysisCache::Key(const std::string& model, int64_t version, int up_axis,
-                               int forward_axis, const std::string& draco_bytes) {
-  return absl::StrCat(model, "/", version, "/", up_axis, "/", forward_axis, "/",
-                      pipeline::Sha256Hex(draco_bytes));
+                               int forward_axis, const std::string& draco_bytes,
+                               const std::string& rig_bytes) {
+  std::string key = absl::StrCat(model, "/", version, "/", up_axis, "/", forward_axis, "/",
+                                 pipeline::Sha256Hex(draco_bytes));
+  if (!rig_bytes.empty()) absl::StrAppend(&key, "/rig/", pipeline::Sha256Hex(rig_bytes));
+  return key;
 }
 
 std::shared_ptr<const pipeline::AnalysisResult> AnalysisCache::Find(const std::string& key) {

@@ -21,10 +21,11 @@ class AnalysisCache {
   /// Keeps at most `capacity` analyses (0 disables the cache).
   explicit AnalysisCache(size_t capacity) : capacity_(capacity) {}
 
-  /// Key of an analysis: the model version, the up and forward axes (wire values) and the
-  /// sha256 of the Draco bytes.
+  /// Key of an analysis: the model version, the up and forward axes (wire values), the
+  /// sha256 of the Draco bytes and, when a rig came with the mesh, that of its serialised
+  /// v1::Rig (the same mesh with another rig is another analysis).
   static std::string Key(const std::string& model, int64_t version, int up_axis, int forward_axis,
-                         const std::string& draco_bytes);
+                         const std::string& draco_bytes, const std::string& rig_bytes = "");
 
   /// The cached analysis (and marks it most recently used), or nullptr.
   std::shared_ptr<const pipeline::AnalysisResult> Find(const std::string& key);

@@ -153,10 +153,8 @@ absl::StatusOr<std::shared_ptr<const AnalysisResult>> AnalyzeMesh(
   const bool use_cache = role == AnalysisRole::kSource;
   std::string key;
   if (use_cache) {
-    // A rig's bytes follow the mesh's: the same mesh with another rig is another analysis.
     key = AnalysisCache::Key(model.name, model.version, proto.up_axis(), proto.forward_axis(),
-                             proto.has_rig() ? proto.draco() + proto.rig().SerializeAsString()
-                                             : proto.draco());
+                             proto.draco(), proto.has_rig() ? proto.rig().SerializeAsString() : "");
     if (std::shared_ptr<const AnalysisResult> hit = cache.Find(key)) {
       metrics.Increment("posetransfer_analysis_cache_total", {{"result", "hit"}});
       timings.set_source_cache_hit(true);

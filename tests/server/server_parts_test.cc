@@ -45,6 +45,10 @@ TEST(AnalysisCache, KeyDependsOnContentModelAndAxis) {
   EXPECT_NE(k, AnalysisCache::Key("m", 1, 0, 2, "bytes"));
   EXPECT_NE(k, AnalysisCache::Key("m", 1, 2, 0, "bytes"));
   EXPECT_NE(k, AnalysisCache::Key("m", 1, 0, 0, "bytez"));
+  const std::string rigged = AnalysisCache::Key("m", 1, 0, 0, "bytes", "rig");
+  EXPECT_NE(k, rigged);
+  EXPECT_EQ(rigged, AnalysisCache::Key("m", 1, 0, 0, "bytes", "rig"));
+  EXPECT_NE(rigged, AnalysisCache::Key("m", 1, 0, 0, "bytes", "rig2"));
   AnalysisCache off(0);
   off.Insert(k, Analysis(1));
   EXPECT_EQ(off.Find(k), nullptr);
