@@ -37,12 +37,17 @@ ABSL_FLAG(int32_t, fit_steps, -1,
           "about 10 ms a step on the server");
 ABSL_FLAG(std::string, weights, "", "also write the skinning weights: W.csv or W.npy (V x K)");
 ABSL_FLAG(std::string, source_rig, "",
-          "the source's own rig, a JSON file of its joints (model joint names -> x, y, z in the "
-          "file's frame) and optionally its weights (name -> one per vertex), used in place of "
-          "the detected ones (written by analyze --rig_out)");
+          "the source's own rig, used in place of the predicted one: a JSON rig file (model "
+          "joint names -> x, y, z in the mesh file's frame, optionally name -> one weight per "
+          "vertex; analyze --rig_out writes one) or a skinned .glb/.gltf of the same mesh "
+          "(its skin, bones renamed by --joint_map)");
 ABSL_FLAG(std::string, target_rig, "",
-          "the target's own joints, a JSON rig file as --source_rig (its weights are not sent: a "
+          "the target's own joints, a rig as --source_rig (its weights are not sent: a "
           "target's are not used)");
+ABSL_FLAG(std::string, joint_map, "",
+          "a JSON object renaming a glTF rig's bones to the model's joints, e.g. "
+          "{\"mixamorig:Hips\": \"pelvis\", ...}; the weights of bones it leaves out go to "
+          "their nearest mapped ancestor");
 ABSL_FLAG(std::string, rig_out, "",
           "analyze: also write the predicted joints and weights as a JSON rig file "
           "(for --source_rig / --target_rig)");
@@ -78,12 +83,12 @@ const std::vector<Command>& Commands() {
        "a glTF SOURCE keeps its rig, materials and UVs; of any other SOURCE it carries the\n"
        "predicted skeleton and weights as a skin. A rigged character's own joints (and a\n"
        "source's weights) replace the predicted ones with --source_rig / --target_rig.",
-       {"o", "weights", "preview", "source_rig", "target_rig", "model", "version", "up", "forward", "source_forward", "target_forward", "keep_orientation", "fit_steps", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
+       {"o", "weights", "preview", "source_rig", "target_rig", "joint_map", "model", "version", "up", "forward", "source_forward", "target_forward", "keep_orientation", "fit_steps", "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"motion", RunMotion, "motion SOURCE TARGET... -o OUT_DIR", "one frame per target pose (+ BVH)",
        "Writes OUT_DIR/frame_NNNN.EXT, SOURCE in the pose of each target, with a progress bar.\n"
        "A TARGET is a mesh file, a folder of mesh files (sorted by name), or a glTF file with an\n"
        "animation (sampled at --fps). The source is analysed once on the server.",
-       {"o", "format", "bvh", "fps", "batch", "source_rig", "model", "version", "up", "forward", "source_forward", "target_forward",
+       {"o", "format", "bvh", "fps", "batch", "source_rig", "joint_map", "model", "version", "up", "forward", "source_forward", "target_forward",
         "keep_orientation", "fit_steps",
         "server", "deadline", "tls_ca", "tls_cert", "tls_key", "token_file"}},
       {"analyze", RunAnalyze, "analyze MESH -o OUT.glb", "an automatic rig (glTF skin)",
@@ -161,6 +166,7 @@ CliOptions OptionsFromFlags(pipeline::UpAxis up, std::string token) {
   o.source_rig = absl::GetFlag(FLAGS_source_rig);
   o.target_rig = absl::GetFlag(FLAGS_target_rig);
   o.rig_out = absl::GetFlag(FLAGS_rig_out);
+  o.joint_map = absl::GetFlag(FLAGS_joint_map);
   o.bvh = absl::GetFlag(FLAGS_bvh);
   o.fps = absl::GetFlag(FLAGS_fps);
   o.batch = absl::GetFlag(FLAGS_batch);

@@ -30,6 +30,7 @@ struct CliOptions {
   // Rig files (rig_file.h): sent with the source / target (transfer; motion: the source);
   // analyze: written (rig_out).
   std::string source_rig, target_rig, rig_out;
+  std::string joint_map;  // renames the bones of a glTF --source_rig / --target_rig
   std::string preview;                     // optional PNG: source | target | result
   std::string bvh;                         // motion: optional BVH of the joint rotations
   double fps = 30;                         // motion: frame rate of BVH and glTF sampling

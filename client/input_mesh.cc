@@ -53,8 +53,9 @@ absl::Status FillUpload(const pipeline::Mesh& mesh, const pipeline::MeshOrientat
   return absl::OkStatus();
 }
 
-absl::Status AttachRigFile(const std::string& path, int64_t vertices, bool source, v1::Mesh& out) {
-  absl::StatusOr<RigFile> rig = ReadRigFile(path);
+absl::Status AttachRig(const std::string& path, const std::string& joint_map, int64_t vertices,
+                       bool source, v1::Mesh& out) {
+  absl::StatusOr<RigFile> rig = ReadRig(path, joint_map);
   if (!rig.ok()) return rig.status();
   if (!source) {
     if (rig->joint_names.empty()) {

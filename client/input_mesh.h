@@ -30,12 +30,14 @@ absl::StatusOr<InputMesh> ReadInputMesh(const std::string& path);
 absl::Status FillUpload(const pipeline::Mesh& mesh, const pipeline::MeshOrientation& orientation,
                         v1::Mesh& out);
 
-/// Reads the rig file at `path` (rig_file.h) of a mesh with `vertices` vertices and puts
-/// it in `out.rig`: its joints, and for a `source` its weights (a target's are not used,
-/// so a source's rig file serves as a target's as it is). Messages start with the path:
-/// NotFound / InvalidArgument as ReadRigFile, InvalidArgument when a source's weights are
-/// not one per vertex or a target's file has no joints.
-absl::Status AttachRigFile(const std::string& path, int64_t vertices, bool source, v1::Mesh& out);
+/// Reads the rig at `path` (ReadRig: a rig file, or a glTF file's skin through the joint
+/// map at `joint_map`, empty for none) of a mesh with `vertices` vertices and puts it in
+/// `out.rig`: its joints, and for a `source` its weights (a target's are not used, so a
+/// source's rig serves as a target's as it is). Messages start with the path: errors as
+/// ReadRig, InvalidArgument when a source's weights are not one per vertex or a target's
+/// rig has no joints.
+absl::Status AttachRig(const std::string& path, const std::string& joint_map, int64_t vertices,
+                       bool source, v1::Mesh& out);
 
 }  // namespace posetransfer::client
 

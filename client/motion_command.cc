@@ -92,8 +92,8 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
     return Fail(kFile, absl::StrCat(args[0], ": ", s.message()));
   }
   if (!o.source_rig.empty()) {
-    if (absl::Status s = AttachRigFile(o.source_rig, source->mesh.num_vertices(), /*source=*/true,
-                                      *request.mutable_source());
+    if (absl::Status s = AttachRig(o.source_rig, o.joint_map, source->mesh.num_vertices(),
+                                  /*source=*/true, *request.mutable_source());
         !s.ok()) {
       return Fail(kFile, std::string(s.message()));
     }

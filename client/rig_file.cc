@@ -1,6 +1,7 @@
 #include "client/rig_file.h"
 
 #include <cmath>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -27,7 +28,9 @@ absl::StatusOr<RigFile> ReadRigFile(const std::string& path) {
   absl::StatusOr<std::string> text = pipeline::ReadFileBytes(path, kMaxRigFileBytes);
   if (!text.ok()) return text.status();
   const nlohmann::json doc = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
-  if (doc.is_discarded()) return Bad(path, "not JSON");
+  if (doc.is_discarded()) {
+    return Bad(path, "not JSON (a rig is a JSON rig file or a skinned .glb / .gltf)");
+  }
   if (!doc.is_object()) return Bad(path, "a rig file is a JSON object with \"joints\" and/or \"weights\"");
   for (const auto& [key, value] : doc.items()) {
     if (key != "joints" && key != "weights") {
@@ -78,6 +81,88 @@ absl::StatusOr<RigFile> ReadRigFile(const std::string& path) {
   if (rig.joint_names.empty() && rig.weight_names.empty()) {
     return Bad(path, "neither \"joints\" nor \"weights\"");
   }
+  return rig;
+}
+
+absl::StatusOr<JointMap> ReadJointMap(const std::string& path) {
+  absl::StatusOr<std::string> text = pipeline::ReadFileBytes(path, 1 << 20);
+  if (!text.ok()) return text.status();
+  const nlohmann::json doc = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded() || !doc.is_object() || doc.empty()) {
+    return Bad(path, "a joint map is a JSON object of bone name -> joint name");
+  }
+  JointMap map;
+  std::map<std::string, std::string> bone_of;
+  for (const auto& [bone, joint] : doc.items()) {
+    if (!joint.is_string()) return Bad(path, absl::StrCat("bone \"", bone, "\" must map to a joint name"));
+    const std::string name = joint.get<std::string>();
+    if (const auto [it, added] = bone_of.emplace(name, bone); !added) {
+      return Bad(path, absl::StrCat("joint \"", name, "\" is given to two bones, \"", it->second,
+                                    "\" and \"", bone, "\""));
+    }
+    map[bone] = name;
+  }
+  return map;
+}
+
+absl::StatusOr<RigFile> RigFileFromSkin(const pipeline::GltfRig& skin, const JointMap* map) {
+  const int bones = static_cast<int>(skin.joint_names.size());
+  // Each bone's column in the rig: its own if named, else its nearest named ancestor's.
+  std::vector<int> column(bones, -1);
+  RigFile rig;
+  for (int b = 0; b < bones; ++b) {
+    const std::string& bone = skin.joint_names[b];
+    const auto it = map ? map->find(bone) : JointMap::const_iterator();
+    if (map && it == map->end()) continue;
+    column[b] = static_cast<int>(rig.joint_names.size());
+    rig.joint_names.push_back(map ? it->second : bone);
+  }
+  if (rig.joint_names.empty()) {
+    return absl::InvalidArgumentError("the joint map names none of the skin's bones");
+  }
+  rig.weight_names = rig.joint_names;
+  rig.joints.resize(static_cast<Eigen::Index>(rig.joint_names.size()), 3);
+  for (int b = 0; b < bones; ++b) {
+    if (column[b] >= 0) rig.joints.row(column[b]) = skin.joints.row(b);
+  }
+  rig.weights = pipeline::AttributeValues::Zero(skin.weights.rows(),
+                                                static_cast<Eigen::Index>(rig.joint_names.size()));
+  for (int b = 0; b < bones; ++b) {
+    int named = b;
+    for (int steps = 0; named >= 0 && column[named] < 0 && steps <= bones; ++steps) {
+      named = skin.parents[named];
+    }
+    const bool weighted = (skin.weights.col(b).array() > 0).any();
+    if (named < 0 || column[named] < 0) {
+      if (!weighted) continue;
+      return absl::InvalidArgumentError(absl::StrCat(
+          "bone \"", skin.joint_names[b], "\" holds weights but neither it nor any bone above it "
+          "is in the joint map"));
+    }
+    rig.weights.col(column[named]) += skin.weights.col(b);
+  }
+  return rig;
+}
+
+absl::StatusOr<RigFile> ReadRig(const std::string& path, const std::string& joint_map_path) {
+  if (!pipeline::IsGltfPath(path)) {
+    if (!joint_map_path.empty()) {
+      return Bad(path, "a joint map renames a glTF file's bones; a rig file names the model's joints");
+    }
+    return ReadRigFile(path);
+  }
+  absl::StatusOr<pipeline::GltfScene> scene = pipeline::GltfScene::Read(path);
+  if (!scene.ok()) return scene.status();
+  absl::StatusOr<pipeline::GltfRig> skin = scene->Skin();
+  if (!skin.ok()) return Bad(path, std::string(skin.status().message()));
+  std::optional<JointMap> map;
+  if (!joint_map_path.empty()) {
+    absl::StatusOr<JointMap> read = ReadJointMap(joint_map_path);
+    if (!read.ok()) return read.status();
+    map = *std::move(read);
+  }
+  absl::StatusOr<RigFile> rig = RigFileFromSkin(*skin, map ? &*map : nullptr);
+  if (!rig.ok()) return Bad(path, std::string(rig.status().message()));
   return rig;
 }
 

@@ -37,9 +37,9 @@ int RunTransfer(const CliOptions& o, const std::vector<std::string>& args) {
   if (absl::Status s = FillUpload(target->mesh, {o.up, o.target_forward}, *request.mutable_target()); !s.ok()) {
     return Fail(kFile, absl::StrCat(args[1], ": ", s.message()));
   }
-  auto attach = [](const std::string& path, const InputMesh& mesh, bool is_source, v1::Mesh& proto) {
+  auto attach = [&o](const std::string& path, const InputMesh& mesh, bool is_source, v1::Mesh& proto) {
     return path.empty() ? absl::OkStatus()
-                        : AttachRigFile(path, mesh.mesh.num_vertices(), is_source, proto);
+                        : AttachRig(path, o.joint_map, mesh.mesh.num_vertices(), is_source, proto);
   };
   for (const absl::Status& s : {attach(o.source_rig, *source, true, *request.mutable_source()),
                                 attach(o.target_rig, *target, false, *request.mutable_target())}) {

@@ -659,6 +659,51 @@ bool GltfScene::has_skin() const {
                      [](const Data::Instance& i) { return i.skin >= 0; });
 }
 
+absl::StatusOr<GltfRig> GltfScene::Skin() const {
+  const Data& d = *data_;
+  const int skin = d.instances.empty() ? -1 : d.instances.front().skin;
+  for (const Data::Instance& inst : d.instances) {
+    if (inst.skin < 0 || inst.skin != skin) {
+      return absl::InvalidArgumentError(
+          "glTF: the scene's meshes are not all skinned by one skin, so it holds no single rig");
+    }
+  }
+  const std::vector<int>& nodes = d.model.skins[skin].joints;
+  const std::vector<Matrix4> world = d.WorldTransforms(d.RestTrs());
+  GltfRig rig;
+  const int num_joints = static_cast<int>(nodes.size());
+  rig.joints.resize(num_joints, 3);
+  for (int j = 0; j < num_joints; ++j) {
+    const tinygltf::Node& node = d.model.nodes[nodes[j]];
+    rig.joint_names.push_back(node.name.empty() ? absl::StrCat("node ", nodes[j]) : node.name);
+    rig.joints.row(j) = world[nodes[j]].block<3, 1>(0, 3).cast<float>().transpose();
+    int parent = -1;
+    for (int a = d.node_parent[nodes[j]]; a >= 0 && parent < 0; a = d.node_parent[a]) {
+      const auto it = std::find(nodes.begin(), nodes.end(), a);
+      if (it != nodes.end()) parent = static_cast<int>(it - nodes.begin());
+    }
+    rig.parents.push_back(parent);
+  }
+  rig.weights = Eigen::MatrixXf::Zero(d.mesh.num_vertices(), num_joints);
+  for (const Data::Instance& inst : d.instances) {
+    for (int64_t v = 0; v < inst.stored.rows(); ++v) {
+      const int64_t row = inst.first_vertex + v;
+      const std::array<double, 4>& w = inst.weights[v];
+      const double sum = w[0] + w[1] + w[2] + w[3];
+      if (sum <= 0) {
+        Eigen::Index nearest = 0;
+        (rig.joints.rowwise() - d.mesh.V.row(row)).rowwise().squaredNorm().minCoeff(&nearest);
+        rig.weights(row, nearest) = 1.0f;
+        continue;
+      }
+      for (int k = 0; k < 4; ++k) {
+        rig.weights(row, inst.joints[v][k]) += static_cast<float>(w[k] / sum);
+      }
+    }
+  }
+  return rig;
+}
+
 int GltfScene::num_animations() const { return static_cast<int>(data_->durations.size()); }
 
 double GltfScene::AnimationDuration(int a) const {

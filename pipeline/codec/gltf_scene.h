@@ -22,6 +22,16 @@
 
 namespace posetransfer::pipeline {
 
+/// A skeleton with skinning weights, bound to a mesh in the pose it has.
+struct GltfRig {
+  std::vector<std::string> joint_names;  // K names
+  std::vector<int> parents;              // K parent indices, -1 for roots
+  Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor> joints;  // K by 3, mesh frame
+  /// #V by K, rows sum to 1; column k moves with joint k. A file holds the 4 largest per
+  /// vertex (renormalised), as glTF's JOINTS_0 / WEIGHTS_0.
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> weights;
+};
+
 class GltfScene {
  public:
   /// Parses GLB bytes or glTF JSON; external buffers of a .gltf are looked up in
@@ -41,6 +51,13 @@ class GltfScene {
   const Mesh& mesh() const;
   /// True when at least one primitive is skinned (the file carries a rig).
   bool has_skin() const;
+  /// The scene's skin as a rig of mesh(): the skin's joint nodes in its joint order, named
+  /// by their node names ("node N" for a node without one), each parented to its nearest
+  /// ancestor among them (-1: none), at its world position in the default pose, and
+  /// each vertex's weights over them (#V by J; rows sum to 1; a vertex the file leaves
+  /// without weights goes wholly to its nearest joint). InvalidArgument unless every
+  /// triangle primitive is skinned by one and the same skin.
+  absl::StatusOr<GltfRig> Skin() const;
 
   /// Number of animations, and the length of animation `a` in seconds.
   int num_animations() const;
@@ -64,15 +81,6 @@ class GltfScene {
   std::unique_ptr<const Data> data_;
 };
 
-/// A skeleton with skinning weights, bound to a mesh in the pose it has.
-struct GltfRig {
-  std::vector<std::string> joint_names;  // K names
-  std::vector<int> parents;              // K parent indices, -1 for roots
-  Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor> joints;  // K by 3, mesh frame
-  /// #V by K, rows sum to 1; column k moves with joint k. Only the 4 largest per vertex
-  /// are stored (renormalised), as glTF's JOINTS_0 / WEIGHTS_0.
-  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> weights;
-};
 
 /// Writes `mesh` as a new glTF file (.glb or .gltf by `path`'s extension), with `rig` as a
 /// skin when given. `to_y_up` (3 by 3 rotation) is applied by a root node, so the file is

@@ -96,6 +96,14 @@ expect_code 4 cli transfer "$src" "$tgt" -o "$work/x.obj" --source_rig "$work/ba
 grep -q "source.rig.joints: unknown joint 'hips'" "$work/err.txt"
 echo '{"joints": {"pelvis": [0, 1]}}' > "$work/bad_rig.json"
 expect_code 3 cli transfer "$src" "$tgt" -o "$work/x.obj" --target_rig "$work/bad_rig.json"
+# A rigged glTF's own skin as its rig (its bones carry the model's names here; a joint
+# map renames others): the predicted rig, stored top-4, gives the plain result again.
+expect_code 0 cli transfer "$work/rig.glb" "$src" -o "$work/kept_rig.glb" --source_rig "$work/rig.glb"
+expect_code 0 meshtool compare "$work/kept.glb" "$work/kept_rig.glb" --tolerance 0.02
+echo '{"pelvis": "pelvis"}' > "$work/map.json"
+expect_code 4 cli transfer "$work/rig.glb" "$src" -o "$work/x.glb" --source_rig "$work/rig.glb" \
+  --joint_map "$work/map.json"
+grep -q "source.rig.joints: every joint of the model is needed; missing left_hip" "$work/err.txt"
 
 # motion: files and a folder, one frame per target in order, with BVH.
 mkdir -p "$work/poses"

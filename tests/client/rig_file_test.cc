@@ -83,5 +83,65 @@ TEST(RigFile, RefusesWhatIsNotARig) {
   EXPECT_THAT(ReadRigFile(path + ".missing"), testing::StatusIs(absl::StatusCode::kNotFound));
 }
 
+// A game rig's skin: a root, a spine, a hand with a finger below it, and a helper bone
+// outside the hierarchy that no vertex follows.
+pipeline::GltfRig GameSkin() {
+  pipeline::GltfRig skin;
+  skin.joint_names = {"Hips", "Spine", "LeftHand", "LeftHandIndex1", "Helper"};
+  skin.parents = {-1, 0, 1, 2, -1};
+  skin.joints.resize(5, 3);
+  skin.joints << 0, 1, 0, 0, 1.2f, 0, 0.6f, 1.4f, 0, 0.7f, 1.4f, 0, 5, 5, 5;
+  skin.weights = pipeline::AttributeValues::Zero(3, 5);
+  skin.weights.row(0) << 1, 0, 0, 0, 0;
+  skin.weights.row(1) << 0, 0.5f, 0.5f, 0, 0;
+  skin.weights.row(2) << 0, 0, 0.25f, 0.75f, 0;
+  return skin;
+}
+
+// The bones a joint map names become the model's joints; an unnamed bone's weights go to
+// its nearest named ancestor; without a map every bone is a joint of its own name.
+TEST(RigFile, SkinBonesAreRenamedAndUnnamedOnesFoldIntoTheirAncestors) {
+  const pipeline::GltfRig skin = GameSkin();
+  const JointMap map = {{"Hips", "pelvis"}, {"Spine", "spine1"}, {"LeftHand", "left_wrist"}};
+  PT_ASSERT_OK_AND_ASSIGN(const RigFile rig, RigFileFromSkin(skin, &map));
+  ASSERT_THAT(rig.joint_names, ElementsAre("pelvis", "spine1", "left_wrist"));
+  EXPECT_EQ(rig.weight_names, rig.joint_names);
+  EXPECT_EQ(rig.joints.row(2), skin.joints.row(2));
+  ASSERT_EQ(rig.weights.rows(), 3);
+  EXPECT_THAT(std::vector<float>(rig.weights.data(), rig.weights.data() + 9),
+              ElementsAre(1, 0, 0, 0, 0.5f, 0.5f, 0, 0, 1));  // the finger's 0.75 on the hand
+
+  PT_ASSERT_OK_AND_ASSIGN(const RigFile same, RigFileFromSkin(skin, nullptr));
+  EXPECT_EQ(same.joint_names, skin.joint_names);
+  EXPECT_EQ(same.weights, skin.weights);
+
+  pipeline::GltfRig stray = skin;
+  stray.weights.row(0) << 0.5f, 0, 0, 0, 0.5f;  // the helper bone now holds weight
+  EXPECT_THAT(RigFileFromSkin(stray, &map),
+              testing::StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("\"Helper\"")));
+  const JointMap none = {{"Tail", "tail1"}};
+  EXPECT_THAT(RigFileFromSkin(skin, &none),
+              testing::StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("none of the skin's bones")));
+}
+
+TEST(RigFile, JointMapsNameEachJointOnce) {
+  const std::string path = ::testing::TempDir() + "/joint_map_test.json";
+  ASSERT_THAT(pipeline::WriteFileAtomically(path, R"({"Hips": "pelvis", "Spine": "spine1"})"),
+              testing::IsOk());
+  PT_ASSERT_OK_AND_ASSIGN(const JointMap map, ReadJointMap(path));
+  EXPECT_EQ(map, (JointMap{{"Hips", "pelvis"}, {"Spine", "spine1"}}));
+  for (const auto& [text, says] : std::vector<std::pair<std::string, std::string>>{
+           {R"({"Hips": "pelvis", "Root": "pelvis"})", "given to two bones"},
+           {R"({"Hips": 3})", "must map to a joint name"},
+           {"[]", "a joint map is a JSON object"}}) {
+    ASSERT_THAT(pipeline::WriteFileAtomically(path, text), testing::IsOk());
+    EXPECT_THAT(ReadJointMap(path), testing::StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(says)))
+        << text;
+  }
+  // A joint map is for glTF skins; a rig file already names the model's joints.
+  EXPECT_THAT(ReadRig(path, path), testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                                     HasSubstr("renames a glTF file's bones")));
+}
+
 }  // namespace
 }  // namespace posetransfer::client

@@ -154,6 +154,12 @@ TEST(GltfScene, RigIsASkinBoundInTheMeshPoseAndTurnedUpright) {
   EXPECT_TRUE(scene.has_skin());
   const Vertices upright = sphere.V * to_y.transpose();
   EXPECT_TRUE(scene.mesh().V.isApprox(upright, 1e-5f));
+  // Read back as a rig: the same joints, upright as the mesh, and the same weights.
+  PT_ASSERT_OK_AND_ASSIGN(const GltfRig skin, scene.Skin());
+  EXPECT_EQ(skin.joint_names, rig.joint_names);
+  EXPECT_EQ(skin.parents, rig.parents);
+  EXPECT_TRUE(skin.joints.isApprox(rig.joints * to_y.transpose(), 1e-5f)) << skin.joints;
+  EXPECT_LT((skin.weights - rig.weights).cwiseAbs().maxCoeff(), 1e-5f);
 
   GltfRig bad = rig;
   bad.parents = {1, 0, 1};  // a cycle
@@ -174,6 +180,28 @@ TEST(GltfScene, SkinnedMeshIsReadAsAViewerShowsIt) {
     EXPECT_TRUE(scene.mesh().V.row(v).cast<double>().transpose().isApprox(tet.Expected(v, tet.b_rotation), 1e-5))
         << "vertex " << v << ": " << scene.mesh().V.row(v);
   }
+}
+
+// A skin's joints are its nodes at their world places (the skinned mesh node's own
+// transform is no part of them), unnamed nodes named by index; a mesh without a skin holds
+// no rig.
+TEST(GltfScene, SkinIsTheRigOfTheMeshAsShown) {
+  const SkinnedTetrahedron tet;
+  PT_ASSERT_OK_AND_ASSIGN(const GltfScene scene, GltfScene::Parse(tet.Json(), ""));
+  PT_ASSERT_OK_AND_ASSIGN(const GltfRig skin, scene.Skin());
+  EXPECT_EQ(skin.joint_names, (std::vector<std::string>{"node 1", "node 2"}));
+  EXPECT_EQ(skin.parents, (std::vector<int>{-1, 0}));
+  ASSERT_EQ(skin.joints.rows(), 2);
+  EXPECT_TRUE(skin.joints.row(0).isZero(1e-6f)) << skin.joints;
+  EXPECT_TRUE(skin.joints.row(1).isApprox(Eigen::RowVector3f(0, 1, 0), 1e-6f)) << skin.joints;
+  ASSERT_EQ(skin.weights.rows(), 4);
+  for (int v = 0; v < 4; ++v) {
+    EXPECT_FLOAT_EQ(skin.weights(v, 0), tet.weights[4 * v]) << v;
+    EXPECT_FLOAT_EQ(skin.weights(v, 1), tet.weights[4 * v + 1]) << v;
+  }
+  ASSERT_THAT(WriteGltf(TempPath("no_skin.glb"), testing::Icosphere(1)), testing::IsOk());
+  PT_ASSERT_OK_AND_ASSIGN(const GltfScene plain, GltfScene::Read(TempPath("no_skin.glb")));
+  EXPECT_THAT(plain.Skin(), testing::StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("skin")));
 }
 
 TEST(GltfScene, AnimationIsSampledWithSlerp) {
