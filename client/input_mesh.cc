@@ -55,6 +55,7 @@ absl::Status FillUpload(const pipeline::Mesh& mesh, const pipeline::MeshOrientat
 
 absl::Status AttachRig(const std::string& path, const std::string& joint_map, int64_t vertices,
                        bool source, v1::Mesh& out) {
+  if (path.empty()) return absl::OkStatus();
   absl::StatusOr<RigFile> rig = ReadRig(path, joint_map);
   if (!rig.ok()) return rig.status();
   if (!source) {

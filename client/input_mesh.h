@@ -32,7 +32,7 @@ absl::Status FillUpload(const pipeline::Mesh& mesh, const pipeline::MeshOrientat
 
 /// Reads the rig at `path` (ReadRig: a rig file, or a glTF file's skin through the joint
 /// map at `joint_map`, empty for none) of a mesh with `vertices` vertices and puts it in
-/// `out.rig`: its joints, and for a `source` its weights (a target's are not used, so a
+/// `out.rig` (an empty `path`: nothing to attach, OK): its joints, and for a `source` its weights (a target's are not used, so a
 /// source's rig serves as a target's as it is). Messages start with the path: errors as
 /// ReadRig, InvalidArgument when a source's weights are not one per vertex or a target's
 /// rig has no joints.

@@ -91,12 +91,10 @@ int RunMotion(const CliOptions& o, const std::vector<std::string>& args) {
   if (absl::Status s = FillUpload(source->mesh, {o.up, o.source_forward}, *request.mutable_source()); !s.ok()) {
     return Fail(kFile, absl::StrCat(args[0], ": ", s.message()));
   }
-  if (!o.source_rig.empty()) {
-    if (absl::Status s = AttachRig(o.source_rig, o.joint_map, source->mesh.num_vertices(),
-                                  /*source=*/true, *request.mutable_source());
-        !s.ok()) {
-      return Fail(kFile, std::string(s.message()));
-    }
+  if (absl::Status s = AttachRig(o.source_rig, o.joint_map, source->mesh.num_vertices(),
+                                 /*source=*/true, *request.mutable_source());
+      !s.ok()) {
+    return Fail(kFile, std::string(s.message()));
   }
   request.mutable_options()->set_keep_source_orientation(o.keep_orientation);
   if (o.fit_steps != -1) request.mutable_options()->set_fit_steps(o.fit_steps);

@@ -37,13 +37,15 @@ int RunTransfer(const CliOptions& o, const std::vector<std::string>& args) {
   if (absl::Status s = FillUpload(target->mesh, {o.up, o.target_forward}, *request.mutable_target()); !s.ok()) {
     return Fail(kFile, absl::StrCat(args[1], ": ", s.message()));
   }
-  auto attach = [&o](const std::string& path, const InputMesh& mesh, bool is_source, v1::Mesh& proto) {
-    return path.empty() ? absl::OkStatus()
-                        : AttachRig(path, o.joint_map, mesh.mesh.num_vertices(), is_source, proto);
-  };
-  for (const absl::Status& s : {attach(o.source_rig, *source, true, *request.mutable_source()),
-                                attach(o.target_rig, *target, false, *request.mutable_target())}) {
-    if (!s.ok()) return Fail(kFile, std::string(s.message()));
+  if (absl::Status s = AttachRig(o.source_rig, o.joint_map, source->mesh.num_vertices(),
+                                 /*source=*/true, *request.mutable_source());
+      !s.ok()) {
+    return Fail(kFile, std::string(s.message()));
+  }
+  if (absl::Status s = AttachRig(o.target_rig, o.joint_map, target->mesh.num_vertices(),
+                                 /*source=*/false, *request.mutable_target());
+      !s.ok()) {
+    return Fail(kFile, std::string(s.message()));
   }
   request.mutable_options()->set_keep_source_orientation(o.keep_orientation);
   if (o.fit_steps != -1) request.mutable_options()->set_fit_steps(o.fit_steps);
