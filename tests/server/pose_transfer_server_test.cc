@@ -498,12 +498,14 @@ TEST_F(ServerTest, BadInputGetsTheRightCodeAndNamesTheField) {
     w.set_num_vertices(vertices);
     for (int i = 0; i < vertices; ++i) w.add_dense(value);
   };
+  // The source's rig joints, starting as the plain answer's keypoints.
+  auto source_joints = [&](v1::TransferRequest& r) -> v1::Keypoints& {
+    v1::Keypoints& k = *r.mutable_source()->mutable_rig()->mutable_joints();
+    k = plain.source_keypoints();
+    return k;
+  };
   const std::vector<RigCase> rig_cases = {
-      {"unknown joint",
-       [&](v1::TransferRequest& r) {
-         *r.mutable_source()->mutable_rig()->mutable_joints() = plain.source_keypoints();
-         r.mutable_source()->mutable_rig()->mutable_joints()->set_joint_names(3, "tail");
-       },
+      {"unknown joint", [&](v1::TransferRequest& r) { source_joints(r).set_joint_names(3, "tail"); },
        "source.rig.joints", "unknown joint 'tail'"},
       {"missing joint",
        [&](v1::TransferRequest& r) {
@@ -513,26 +515,12 @@ TEST_F(ServerTest, BadInputGetsTheRightCodeAndNamesTheField) {
          for (int c = 0; c < 3; ++c) k.mutable_positions()->RemoveLast();
        },
        "target.rig.joints", "missing right_hand"},
-      {"joint twice",
-       [&](v1::TransferRequest& r) {
-         v1::Keypoints& k = *r.mutable_source()->mutable_rig()->mutable_joints();
-         k = plain.source_keypoints();
-         k.set_joint_names(1, "pelvis");
-       },
+      {"joint twice", [&](v1::TransferRequest& r) { source_joints(r).set_joint_names(1, "pelvis"); },
        "source.rig.joints", "given twice"},
-      {"nan joint",
-       [&](v1::TransferRequest& r) {
-         v1::Keypoints& k = *r.mutable_source()->mutable_rig()->mutable_joints();
-         k = plain.source_keypoints();
-         k.set_positions(4, std::nanf(""));
-       },
+      {"nan joint", [&](v1::TransferRequest& r) { source_joints(r).set_positions(4, std::nanf("")); },
        "source.rig.joints", "NaN"},
       {"too few positions",
-       [&](v1::TransferRequest& r) {
-         v1::Keypoints& k = *r.mutable_source()->mutable_rig()->mutable_joints();
-         k = plain.source_keypoints();
-         k.mutable_positions()->RemoveLast();
-       },
+       [&](v1::TransferRequest& r) { source_joints(r).mutable_positions()->RemoveLast(); },
        "source.rig.joints", "3 (x, y, z) per joint"},
       {"target weights",
        [&](v1::TransferRequest& r) {
