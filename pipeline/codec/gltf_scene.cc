@@ -663,11 +663,12 @@ absl::StatusOr<GltfRig> GltfScene::Skin() const {
   const Data& d = *data_;
   const int skin = d.instances.empty() ? -1 : d.instances.front().skin;
   for (const Data::Instance& inst : d.instances) {
-    if (inst.skin < 0 || inst.skin != skin) {
+    if (skin < 0 || inst.skin != skin) {
       return absl::InvalidArgumentError(
           "glTF: the scene's meshes are not all skinned by one skin, so it holds no single rig");
     }
   }
+  if (skin < 0) return absl::InvalidArgumentError("glTF: the scene holds no skinned mesh");
   const std::vector<int>& nodes = d.model.skins[skin].joints;
   const std::vector<Matrix4> world = d.WorldTransforms(d.RestTrs());
   GltfRig rig;
