@@ -22,15 +22,25 @@ bool IsFiniteNumber(const nlohmann::json& v) {
   return v.is_number() && std::isfinite(v.get<double>());
 }
 
+// The JSON document at `path` (at most `max_bytes`); InvalidArgument when it is not JSON.
+absl::StatusOr<nlohmann::json> ReadJson(const std::string& path, int64_t max_bytes) {
+  absl::StatusOr<std::string> text = pipeline::ReadFileBytes(path, max_bytes);
+  if (!text.ok()) return text.status();
+  nlohmann::json doc = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded()) return Bad(path, "not JSON");
+  return doc;
+}
+
 }  // namespace
 
 absl::StatusOr<RigFile> ReadRigFile(const std::string& path) {
-  absl::StatusOr<std::string> text = pipeline::ReadFileBytes(path, kMaxRigFileBytes);
-  if (!text.ok()) return text.status();
-  const nlohmann::json doc = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
-  if (doc.is_discarded()) {
-    return Bad(path, "not JSON (a rig is a JSON rig file or a skinned .glb / .gltf)");
+  absl::StatusOr<nlohmann::json> read = ReadJson(path, kMaxRigFileBytes);
+  if (!read.ok()) {
+    if (!absl::IsInvalidArgument(read.status())) return read.status();
+    return absl::InvalidArgumentError(
+        absl::StrCat(read.status().message(), " (a rig is a JSON rig file or a skinned .glb / .gltf)"));
   }
+  const nlohmann::json& doc = *read;
   if (!doc.is_object()) return Bad(path, "a rig file is a JSON object with \"joints\" and/or \"weights\"");
   for (const auto& [key, value] : doc.items()) {
     if (key != "joints" && key != "weights") {
@@ -85,15 +95,14 @@ absl::StatusOr<RigFile> ReadRigFile(const std::string& path) {
 }
 
 absl::StatusOr<JointMap> ReadJointMap(const std::string& path) {
-  absl::StatusOr<std::string> text = pipeline::ReadFileBytes(path, 1 << 20);
-  if (!text.ok()) return text.status();
-  const nlohmann::json doc = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
-  if (doc.is_discarded() || !doc.is_object() || doc.empty()) {
+  absl::StatusOr<nlohmann::json> read = ReadJson(path, 1 << 20);
+  if (!read.ok() && !absl::IsInvalidArgument(read.status())) return read.status();
+  if (!read.ok() || !read->is_object() || read->empty()) {
     return Bad(path, "a joint map is a JSON object of bone name -> joint name");
   }
   JointMap map;
   std::map<std::string, std::string> bone_of;
-  for (const auto& [bone, joint] : doc.items()) {
+  for (const auto& [bone, joint] : read->items()) {
     if (!joint.is_string()) return Bad(path, absl::StrCat("bone \"", bone, "\" must map to a joint name"));
     const std::string name = joint.get<std::string>();
     if (const auto [it, added] = bone_of.emplace(name, bone); !added) {
@@ -107,15 +116,18 @@ absl::StatusOr<JointMap> ReadJointMap(const std::string& path) {
 
 absl::StatusOr<RigFile> RigFileFromSkin(const pipeline::GltfRig& skin, const JointMap* map) {
   const int bones = static_cast<int>(skin.joint_names.size());
-  // Each bone's column in the rig: its own if named, else its nearest named ancestor's.
+  // Each named bone's column in the rig (-1 for the others).
   std::vector<int> column(bones, -1);
   RigFile rig;
   for (int b = 0; b < bones; ++b) {
-    const std::string& bone = skin.joint_names[b];
-    const auto it = map ? map->find(bone) : JointMap::const_iterator();
-    if (map && it == map->end()) continue;
+    std::string name = skin.joint_names[b];
+    if (map) {
+      const auto it = map->find(name);
+      if (it == map->end()) continue;
+      name = it->second;
+    }
     column[b] = static_cast<int>(rig.joint_names.size());
-    rig.joint_names.push_back(map ? it->second : bone);
+    rig.joint_names.push_back(name);
   }
   if (rig.joint_names.empty()) {
     return absl::InvalidArgumentError("the joint map names none of the skin's bones");
@@ -127,6 +139,7 @@ absl::StatusOr<RigFile> RigFileFromSkin(const pipeline::GltfRig& skin, const Joi
   }
   rig.weights = pipeline::AttributeValues::Zero(skin.weights.rows(),
                                                 static_cast<Eigen::Index>(rig.joint_names.size()));
+  // Each bone's weights go to its own column, else to its nearest named ancestor's.
   for (int b = 0; b < bones; ++b) {
     int named = b;
     for (int steps = 0; named >= 0 && column[named] < 0 && steps <= bones; ++steps) {
