@@ -165,7 +165,8 @@ pipeline::TransferMethod ModelMethod(const pipeline::PoseTransferRunner* runner,
     absl::StatusOr<pipeline::RunnerResult> r = runner->Transfer(
         *s->analysis, *t->analysis, {.fit_steps = absl::GetFlag(FLAGS_fit_steps)});
     if (!r.ok()) return r.status();
-    return pipeline::TransferOutput{r->V, r->result_keypoints, r->weights};
+    return pipeline::TransferOutput{r->V, r->result_keypoints, r->weights, s->facing.forward,
+                                    r->target_facing.forward};
   };
 }
 
@@ -313,9 +314,9 @@ int Run() {
     report_json["labelled_keypoints"] = absl::GetFlag(FLAGS_labelled_keypoints);
   }
   if (absl::GetFlag(FLAGS_labelled_weights)) report_json["labelled_weights"] = true;
-  std::printf("method %s on %s\n%-18s %6s %9s %9s %10s %9s %8s %8s\n",
+  std::printf("method %s on %s\n%-18s %6s %9s %9s %10s %9s %8s %8s %8s\n",
               absl::GetFlag(FLAGS_method).c_str(), root.c_str(), "list", "scored", "PMD", "CD",
-              "kp (mm)", "weights", "failed", "skipped");
+              "kp (mm)", "weights", "failed", "skipped", "turned");
   const std::vector<std::string> lists = absl::StrSplit(absl::GetFlag(FLAGS_lists), ',');
   for (const std::string& list : lists) {
     const int preview_count = absl::GetFlag(FLAGS_preview_count);
@@ -330,9 +331,10 @@ int Run() {
       std::fprintf(stderr, "%s\n", r.status().ToString().c_str());
       return 3;
     }
-    std::printf("%-18s %6d %9.3f %9.3f %10s %9s %8d %8d\n", list.c_str(), r->scored, r->pmd,
+    std::printf("%-18s %6d %9.3f %9.3f %10s %9s %8d %8d %8s\n", list.c_str(), r->scored, r->pmd,
                 r->cd, Optional(r->keypoint_mm, "%.3f").c_str(),
-                Optional(r->weight_error, "%.4f").c_str(), r->failures, r->skipped);
+                Optional(r->weight_error, "%.4f").c_str(), r->failures, r->skipped,
+                r->facing_pairs > 0 ? absl::StrCat(r->facing_turned).c_str() : "-");
     nlohmann::json pairs = nlohmann::json::array();
     for (const pipeline::PairScore& p : r->pairs) {
       nlohmann::json j = {{"pmd", p.pmd}, {"cd", p.cd}, {"failed", p.failed},
@@ -340,6 +342,8 @@ int Run() {
       if (p.failed) j["error"] = p.error;
       if (p.keypoint_mm) j["keypoint_mm"] = *p.keypoint_mm;
       if (p.weight_error) j["weight_error"] = *p.weight_error;
+      if (p.source_facing_deg) j["source_facing_deg"] = *p.source_facing_deg;
+      if (p.target_facing_deg) j["target_facing_deg"] = *p.target_facing_deg;
       pairs.push_back(j);
     }
     nlohmann::json summary = {{"pairs", r->pairs.size()}, {"scored", r->scored},
@@ -350,9 +354,11 @@ int Run() {
       summary["keypoint_mm_by_joint"][joint] = mm;
     }
     if (r->weight_error) summary["weight_error"] = *r->weight_error;
+    if (r->facing_pairs > 0) summary["facing_turned"] = r->facing_turned;
     report_json["lists"][list] = summary;
   }
-  std::printf("(PMD and CD x1e-4; keypoint error after centring on the keypoint mean, mm; weights: mean half-L1)\n");
+  std::printf("(PMD and CD x1e-4; keypoint error after centring on the keypoint mean, mm; weights: mean half-L1;\n"
+              " turned: pairs with a mesh read facing over 90 degrees from its labels)\n");
   if (!absl::GetFlag(FLAGS_json).empty()) {
     const absl::Status s =
         pipeline::WriteFileAtomically(absl::GetFlag(FLAGS_json), report_json.dump(1));

@@ -1,5 +1,10 @@
 #include "pipeline/eval/evaluate.h"
 
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Geometry>
+
 #include "absl/strings/str_cat.h"
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/common/status_macros.h"
@@ -51,6 +56,20 @@ absl::StatusOr<TransferMethod> BuiltinMethod(const std::string& name) {
   if (name == "oracle-no-twist") return Oracle(false);
   return absl::NotFoundError(absl::StrCat("unknown method '", name,
                                           "'; built in: source, oracle, oracle-no-twist"));
+}
+
+Eigen::Vector3d LabelledForward(const KinematicTree& tree, const Keypoints& joints) {
+  Eigen::Vector3d forward = Eigen::Vector3d::Zero();
+  const absl::StatusOr<int> left = tree.JointIndex("left_hip"), right = tree.JointIndex("right_hip");
+  const absl::StatusOr<int> pelvis = tree.JointIndex("pelvis"), spine = tree.JointIndex("spine1");
+  if (left.ok() && right.ok()) {
+    const Eigen::Vector3d across = (joints.row(*left) - joints.row(*right)).cast<double>();
+    forward = across.cross(Eigen::Vector3d::UnitY());
+  } else if (pelvis.ok() && spine.ok()) {
+    forward = (joints.row(*spine) - joints.row(*pelvis)).cast<double>();
+  }
+  forward.y() = 0;
+  return forward.norm() > 1e-9 ? Eigen::Vector3d(forward.normalized()) : Eigen::Vector3d::Zero();
 }
 
 Eigen::VectorXd KeypointErrorsMm(const Keypoints& a, const Keypoints& b) {
@@ -132,6 +151,20 @@ absl::StatusOr<ListReport> EvaluateList(
           }
           kp_sum += *score.keypoint_mm;
           ++kp_count;
+        }
+        // Angle of a method's forward from the labels' (none where either is unknown).
+        auto facing_deg = [&](const std::optional<Eigen::Vector3d>& forward,
+                              const Keypoints& labels) -> std::optional<double> {
+          const Eigen::Vector3d truth = LabelledForward(*in->tree, labels);
+          if (!forward || truth.isZero()) return std::nullopt;
+          return std::acos(std::clamp(forward->normalized().dot(truth), -1.0, 1.0)) * 180 / M_PI;
+        };
+        score.source_facing_deg = facing_deg(out->source_forward, in->source_labels.keypoints);
+        score.target_facing_deg = facing_deg(out->target_forward, in->target_labels.keypoints);
+        if (score.source_facing_deg || score.target_facing_deg) {
+          ++report.facing_pairs;
+          report.facing_turned += score.source_facing_deg.value_or(0) > 90 ||
+                                  score.target_facing_deg.value_or(0) > 90;
         }
         if (out->weights) {
           score.weight_error = SkinningWeightError(*out->weights, in->true_weights);

@@ -30,6 +30,9 @@ struct TransferOutput {
   Vertices V;                              // source order and frame
   std::optional<Keypoints> keypoints;      // K by 3 when the method has them
   std::optional<AttributeValues> weights;  // #V by K when the method has them
+  /// Where the method took each mesh's front to point (unit, horizontal, the mesh's own
+  /// +Y-up frame), when it has a facing.
+  std::optional<Eigen::Vector3d> source_forward, target_forward;
 };
 
 using TransferMethod = std::function<absl::StatusOr<TransferOutput>(const PairInputs&)>;
@@ -46,6 +49,9 @@ struct PairScore {
   std::string error;
   double pmd = 0, cd = 0;  // x1e-4
   std::optional<double> keypoint_mm, weight_error;
+  /// Angle (degrees, 0-180) between the method's forward of each mesh and that of its
+  /// labelled keypoints (LabelledForward), when the method has one.
+  std::optional<double> source_facing_deg, target_facing_deg;
 };
 
 struct ListReport {
@@ -59,7 +65,16 @@ struct ListReport {
   /// Per joint (name, mm; the tree's order), the mean over scored pairs of that joint's
   /// KeypointErrorsMm; empty when no pair had keypoints or the list mixes skeletons.
   std::vector<std::pair<std::string, double>> keypoint_mm_by_joint;
+  /// Scored pairs where the method read a mesh (source or target) facing more than 90
+  /// degrees from its labels: a result posed from behind. Counted only where the method
+  /// has facings (then `facing_pairs` > 0).
+  int facing_turned = 0, facing_pairs = 0;
 };
+
+/// The horizontal unit forward (+Y up) of labelled joints (K by 3) of `tree`: humanoids
+/// face (left_hip - right_hip) x Y, quadrupeds pelvis -> spine1 (as the networks' labels).
+/// Zero where the tree has neither rule's joints or they are vertical.
+Eigen::Vector3d LabelledForward(const KinematicTree& tree, const Keypoints& joints);
 
 /// Per joint (K), the distance in millimetres between corresponding keypoints (K by 3,
 /// metres) after centring each set on its own mean (translation does not count, as for

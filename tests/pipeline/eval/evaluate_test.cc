@@ -9,6 +9,7 @@
 
 #include "pipeline/skeleton/standard_trees.h"
 #include "pipeline/synth/dataset_writer.h"
+#include "pipeline/common/status_macros.h"
 #include "tests/testing/status_matchers.h"
 
 namespace posetransfer::pipeline {
@@ -32,6 +33,24 @@ TEST(EvaluateMetrics, KeypointAndWeightErrors) {
   w << 1, 0, 0.5, 0.5;
   v << 0, 1, 0.5, 0.5;
   EXPECT_NEAR(SkinningWeightError(w, v), 0.5, 1e-7);
+}
+
+// Humanoids face across their hips (left_hip - right_hip) x Y, quadrupeds along the spine
+// from the pelvis; both on the floor, unit length.
+TEST(EvaluateMetrics, LabelledForwardIsTheLabelsFacing) {
+  const KinematicTree& humanoid = Humanoid24Tree();
+  Keypoints joints = Keypoints::Zero(humanoid.num_joints(), 3);
+  joints.row(*humanoid.JointIndex("left_hip")) << 0.1f, 0.9f, 0.0f;  // the left at +X
+  joints.row(*humanoid.JointIndex("right_hip")) << -0.1f, 0.95f, 0.0f;
+  EXPECT_TRUE(LabelledForward(humanoid, joints).isApprox(Eigen::Vector3d::UnitZ(), 1e-6));
+  joints.row(*humanoid.JointIndex("left_hip")) << 0.0f, 0.9f, -0.1f;  // a quarter turn
+  joints.row(*humanoid.JointIndex("right_hip")) << 0.0f, 0.9f, 0.1f;
+  EXPECT_TRUE(LabelledForward(humanoid, joints).isApprox(Eigen::Vector3d::UnitX(), 1e-6));
+  const KinematicTree& quadruped = Quadruped26Tree();
+  Keypoints spine = Keypoints::Zero(quadruped.num_joints(), 3);
+  spine.row(*quadruped.JointIndex("spine1")) << 0.0f, 0.2f, -0.3f;
+  EXPECT_TRUE(LabelledForward(quadruped, spine).isApprox(-Eigen::Vector3d::UnitZ(), 1e-6));
+  EXPECT_TRUE(LabelledForward(quadruped, Keypoints::Zero(quadruped.num_joints(), 3)).isZero());
 }
 
 // A small generated data set end to end: the layout the writer documents, the oracle
@@ -94,6 +113,30 @@ TEST(Evaluate, SmallDatasetScoresSourceAndOracle) {
     EXPECT_EQ(m->scored, 6);
     EXPECT_TRUE(m->keypoint_mm.has_value());
     EXPECT_TRUE(m->keypoint_mm_by_joint.empty());
+  }
+  // Facings: a method that reads each source as its labels face and each target a half
+  // turn round has every pair turned, at 0 and 180 degrees; without facings, none counted.
+  {
+    const TransferMethod turned = [&](const PairInputs& in) -> absl::StatusOr<TransferOutput> {
+      PT_ASSIGN_OR_RETURN(TransferOutput out, (*source)(in));
+      out.source_forward = LabelledForward(*in.tree, in.source_labels.keypoints);
+      out.target_forward = -LabelledForward(*in.tree, in.target_labels.keypoints);
+      return out;
+    };
+    for (const char* list : {"humanoid", "quadruped"}) {
+      auto t = EvaluateList(root, list, turned);
+      ASSERT_TRUE(t.ok()) << t.status();
+      EXPECT_EQ(t->facing_pairs, 3) << list;
+      EXPECT_EQ(t->facing_turned, 3) << list;
+      for (const PairScore& p : t->pairs) {
+        ASSERT_TRUE(p.source_facing_deg && p.target_facing_deg) << list;
+        EXPECT_NEAR(*p.source_facing_deg, 0.0, 1e-3) << list;
+        EXPECT_NEAR(*p.target_facing_deg, 180.0, 1e-3) << list;
+      }
+      auto s = EvaluateList(root, list, *source);
+      EXPECT_EQ(s->facing_pairs, 0) << list;
+      EXPECT_FALSE(s->pairs[0].source_facing_deg.has_value()) << list;
+    }
   }
   EXPECT_THAT(EvaluateList(root, "missing", *source), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_THAT(BuiltinMethod("magic"), StatusIs(absl::StatusCode::kNotFound));
