@@ -970,6 +970,57 @@ TEST_F(PoseTransferRunnerTest, TransfersAnyVertexCountAndRefusesBadMeshes) {
               StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
+// Clients send characters in their own units, places and up axes. A source in units of
+// 1/64 m (about centimetres) and a target in units of 1024 m, both +Z up, transfer exactly
+// as the plain meshes do, in the source's own frame (its keypoints too, the target's in
+// its own): powers of two scale floats without rounding, so nothing may differ but for
+// float rounding in the networks. Moved far from the origin, the inputs themselves round
+// (a vertex's low bits go), which can move a few of the surface samples the networks read
+// from one triangle to another level with it: the result stays within 2% of the body's
+// size of the plain one.
+TEST_F(PoseTransferRunnerTest, TransferIgnoresEachMeshsUnitPlaceAndUpAxis) {
+  PT_ASSERT_OK_AND_ASSIGN(const RunnerResult plain,
+                          runner->Transfer(a.train.mesh, b.test.mesh, {}));
+  // +Y up -> +Z up: (x, y, z) -> (x, -z, y), the inverse of the canonical frame's turn;
+  // then scaled and moved. (N, 3) in, (N, 3) doubles out.
+  auto moved = [](const auto& V, double scale, const Eigen::RowVector3d& offset) {
+    const Eigen::MatrixX3d d = V.template cast<double>();
+    Eigen::MatrixX3d out(d.rows(), 3);
+    out << d.col(0), -d.col(2), d.col(1);
+    return Eigen::MatrixX3d((out * scale).rowwise() + offset);
+  };
+  const double extent =
+      (a.train.mesh.V.colwise().maxCoeff() - a.train.mesh.V.colwise().minCoeff()).maxCoeff();
+  // The largest difference relative to the mesh's size in its own units.
+  auto relative = [&](const Eigen::MatrixX3d& got, const Eigen::MatrixX3d& want, double scale) {
+    return (got - want).cwiseAbs().maxCoeff() / (scale * extent);
+  };
+  const MeshOrientation z_up{UpAxis::kPlusZ, std::nullopt};
+  for (const auto& [offset, tolerance] :
+       {std::pair{Eigen::RowVector3d(0, 0, 0), 1e-5}, {Eigen::RowVector3d(3, -1, 0.5), 0.02}}) {
+    const double source_scale = 64, target_scale = 1.0 / 1024;
+    Mesh source = a.train.mesh, target = b.test.mesh;
+    source.V = moved(a.train.mesh.V, source_scale, offset * source_scale).cast<float>();
+    target.V = moved(b.test.mesh.V, target_scale, offset * target_scale).cast<float>();
+    PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult s, runner->Analyze(source, z_up));
+    PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult t,
+                            runner->Analyze(target, z_up, AnalysisRole::kTarget));
+    PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r, runner->Transfer(*s.analysis, *t.analysis, {}));
+    const Eigen::RowVector3d source_offset = offset * source_scale;
+    EXPECT_LT(relative(r.V.cast<double>(), moved(plain.V, source_scale, source_offset),
+                       source_scale),
+              tolerance);
+    EXPECT_LT((r.weights - plain.weights).cwiseAbs().maxCoeff(), tolerance < 1e-3 ? 1e-4 : 0.05);
+    EXPECT_LT(relative(r.source_keypoints,
+                       moved(plain.source_keypoints, source_scale, source_offset), source_scale),
+              tolerance);
+    EXPECT_LT(relative(r.target_keypoints,
+                       moved(plain.target_keypoints, target_scale, offset * target_scale),
+                       target_scale),
+              tolerance);
+  }
+}
+
 // A target needs no skinning: its cheaper analysis gives the same keypoints (up to float
 // rounding: its joint placement encodes only the pooled points) and the same transfer, and
 // cannot stand in for a source.
