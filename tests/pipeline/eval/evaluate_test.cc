@@ -7,9 +7,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "pipeline/common/status_macros.h"
 #include "pipeline/skeleton/standard_trees.h"
 #include "pipeline/synth/dataset_writer.h"
-#include "pipeline/common/status_macros.h"
 #include "tests/testing/status_matchers.h"
 
 namespace posetransfer::pipeline {

@@ -999,14 +999,15 @@ TEST_F(PoseTransferRunnerTest, TransferIgnoresEachMeshsUnitPlaceAndUpAxis) {
   for (const auto& [offset, tolerance] :
        {std::pair{Eigen::RowVector3d(0, 0, 0), 1e-5}, {Eigen::RowVector3d(3, -1, 0.5), 0.02}}) {
     const double source_scale = 64, target_scale = 1.0 / 1024;
+    const Eigen::RowVector3d source_offset = offset * source_scale,
+                             target_offset = offset * target_scale;
     Mesh source = a.train.mesh, target = b.test.mesh;
-    source.V = moved(a.train.mesh.V, source_scale, offset * source_scale).cast<float>();
-    target.V = moved(b.test.mesh.V, target_scale, offset * target_scale).cast<float>();
+    source.V = moved(a.train.mesh.V, source_scale, source_offset).cast<float>();
+    target.V = moved(b.test.mesh.V, target_scale, target_offset).cast<float>();
     PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult s, runner->Analyze(source, z_up));
     PT_ASSERT_OK_AND_ASSIGN(const AnalysisResult t,
                             runner->Analyze(target, z_up, AnalysisRole::kTarget));
     PT_ASSERT_OK_AND_ASSIGN(const RunnerResult r, runner->Transfer(*s.analysis, *t.analysis, {}));
-    const Eigen::RowVector3d source_offset = offset * source_scale;
     EXPECT_LT(relative(r.V.cast<double>(), moved(plain.V, source_scale, source_offset),
                        source_scale),
               tolerance);
@@ -1015,8 +1016,7 @@ TEST_F(PoseTransferRunnerTest, TransferIgnoresEachMeshsUnitPlaceAndUpAxis) {
                        moved(plain.source_keypoints, source_scale, source_offset), source_scale),
               tolerance);
     EXPECT_LT(relative(r.target_keypoints,
-                       moved(plain.target_keypoints, target_scale, offset * target_scale),
-                       target_scale),
+                       moved(plain.target_keypoints, target_scale, target_offset), target_scale),
               tolerance);
   }
 }
