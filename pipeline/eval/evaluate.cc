@@ -61,12 +61,11 @@ absl::StatusOr<TransferMethod> BuiltinMethod(const std::string& name) {
 Eigen::Vector3d LabelledForward(const KinematicTree& tree, const Keypoints& joints) {
   Eigen::Vector3d forward = Eigen::Vector3d::Zero();
   const absl::StatusOr<int> left = tree.JointIndex("left_hip"), right = tree.JointIndex("right_hip");
-  const absl::StatusOr<int> pelvis = tree.JointIndex("pelvis"), spine = tree.JointIndex("spine1");
   if (left.ok() && right.ok()) {
     const Eigen::Vector3d across = (joints.row(*left) - joints.row(*right)).cast<double>();
     forward = across.cross(Eigen::Vector3d::UnitY());
-  } else if (pelvis.ok() && spine.ok()) {
-    forward = (joints.row(*spine) - joints.row(*pelvis)).cast<double>();
+  } else if (tree.primary_child()[0] != KinematicTree::kNone) {
+    forward = (joints.row(tree.primary_child()[0]) - joints.row(0)).cast<double>();
   }
   forward.y() = 0;
   return forward.norm() > 1e-9 ? Eigen::Vector3d(forward.normalized()) : Eigen::Vector3d::Zero();

@@ -71,9 +71,10 @@ struct ListReport {
   int facing_turned = 0, facing_pairs = 0;
 };
 
-/// The horizontal unit forward (+Y up) of labelled joints (K by 3) of `tree`: humanoids
-/// face (left_hip - right_hip) x Y, quadrupeds pelvis -> spine1 (as the networks' labels).
-/// Zero where the tree has neither rule's joints or they are vertical.
+/// The horizontal unit forward (+Y up) of labelled joints (K by 3) of `tree`, the facing
+/// the networks are trained to (FacingFromJoints, in LibTorch): humanoids face
+/// (left_hip - right_hip) x Y, other trees along the root's bone (the quadruped's pelvis
+/// -> spine1). Zero where that direction is vertical or the root has no bone.
 Eigen::Vector3d LabelledForward(const KinematicTree& tree, const Keypoints& joints);
 
 /// Per joint (K), the distance in millimetres between corresponding keypoints (K by 3,

@@ -660,6 +660,25 @@ TEST(PoseTransferNet, GivenFacingSkipsTheEstimateOutsideTraining) {
   EXPECT_LT((trained.keypoints - given.keypoints).abs().max().item<double>(), 1e-5);
 }
 
+// The benchmark's facing of labelled joints (LabelledForward, Eigen) is the one the
+// networks are trained to (FacingFromJoints, LibTorch), for both trees.
+TEST(PoseTransferNet, FacingFromJointsIsTheBenchmarksLabelledForward) {
+  at::manual_seed(5);
+  for (const KinematicTree* tree : {&Humanoid24Tree(), &Quadruped26Tree()}) {
+    for (int trial = 0; trial < 8; ++trial) {
+      const at::Tensor joints = at::rand({1, tree->num_joints(), 3}, at::kDouble) - 0.5;
+      Keypoints labels(tree->num_joints(), 3);
+      for (int k = 0; k < tree->num_joints(); ++k) {
+        for (int c = 0; c < 3; ++c) labels(k, c) = joints[0][k][c].item<double>();
+      }
+      const at::Tensor cos_sin = FacingFromJoints(*tree, joints)[0];
+      // yaw with R_y (0, 0, 1) = (sin, 0, cos).
+      const Eigen::Vector3d from_net(cos_sin[1].item<double>(), 0, cos_sin[0].item<double>());
+      EXPECT_TRUE(LabelledForward(*tree, labels).isApprox(from_net, 1e-9)) << tree->name();
+    }
+  }
+}
+
 TEST(PoseTransferNet, MirrorJointsSwapLeftAndRight) {
   const KinematicTree& humanoid = Humanoid24Tree();
   const std::vector<int64_t> mirror = MirrorJoints(humanoid);
