@@ -41,6 +41,7 @@ const Fixture* Load() {
     // POSETRANSFER_KEYPOINT_READINGS=N: RunnerOptions::keypoint_readings;
     // POSETRANSFER_KEYPOINT_SUBSETS=N: RunnerOptions::keypoint_subsets;
     // POSETRANSFER_JOINT_PLACEMENT_ROUNDS=N: RunnerOptions::joint_placement_rounds;
+    // POSETRANSFER_KEYPOINT_CROP_ROUNDS=N: RunnerOptions::keypoint_crop_rounds;
     // POSETRANSFER_FACING_VOTE_CHECK=0: RunnerOptions::facing_vote_check off;
     // POSETRANSFER_SKELETON_TWIST=0: RunnerOptions::skeleton_twist off;
     // POSETRANSFER_FACING_OVERLAY_CHECK=0: RunnerOptions::facing_overlay_check off;
@@ -52,6 +53,8 @@ const Fixture* Load() {
     const int subsets = subsets_text != nullptr ? std::atoi(subsets_text) : -1;
     const char* rounds_text = std::getenv("POSETRANSFER_JOINT_PLACEMENT_ROUNDS");
     const int rounds = rounds_text != nullptr ? std::atoi(rounds_text) : -1;
+    const char* crop_text = std::getenv("POSETRANSFER_KEYPOINT_CROP_ROUNDS");
+    const int crop_rounds = crop_text != nullptr ? std::atoi(crop_text) : -1;
     const char* vote_text = std::getenv("POSETRANSFER_FACING_VOTE_CHECK");
     const bool vote = vote_text == nullptr || std::string(vote_text) != "0";
     const char* twist_text = std::getenv("POSETRANSFER_SKELETON_TWIST");
@@ -62,9 +65,9 @@ const Fixture* Load() {
     const int fit_steps = fit_text != nullptr ? std::atoi(fit_text) : -1;
     std::fprintf(stderr,
                  "transfer_benchmark: %s%s, keypoint readings %d, subsets %d, joint placement "
-                 "rounds %d, fit steps %d (-1: default)%s%s%s\n",
+                 "rounds %d, crop rounds %d, fit steps %d (-1: default)%s%s%s\n",
                  model.c_str(), mirror ? ", mirror_keypoints" : "", readings, subsets, rounds,
-                 fit_steps,
+                 crop_rounds, fit_steps,
                  vote ? "" : ", no facing vote check", twist ? "" : ", no skeleton twist",
                  overlay ? "" : ", no facing overlay check");
     auto runner = PoseTransferRunner::Load(model, {.threads = 2,
@@ -72,6 +75,7 @@ const Fixture* Load() {
                                                    .keypoint_readings = readings,
                                                    .keypoint_subsets = subsets,
                                                    .joint_placement_rounds = rounds,
+                                                   .keypoint_crop_rounds = crop_rounds,
                                                    .facing_vote_check = vote,
                                                    .facing_overlay_check = overlay,
                                                    .skeleton_twist = twist,

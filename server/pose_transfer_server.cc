@@ -30,6 +30,7 @@ absl::Status ServerOptions::Validate() const {
       {.keypoint_readings = keypoint_readings,
        .keypoint_subsets = keypoint_subsets,
        .joint_placement_rounds = joint_placement_rounds,
+       .keypoint_crop_rounds = keypoint_crop_rounds,
        .fit_steps = fit_steps});
 }
 
@@ -86,6 +87,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferServer>> PoseTransferServer::Start(
   runner.keypoint_readings = options.keypoint_readings;
   runner.keypoint_subsets = options.keypoint_subsets;
   runner.joint_placement_rounds = options.joint_placement_rounds;
+  runner.keypoint_crop_rounds = options.keypoint_crop_rounds;
   runner.facing_vote_check = options.facing_vote_check;
   runner.facing_overlay_check = options.facing_overlay_check;
   runner.skeleton_twist = options.skeleton_twist;

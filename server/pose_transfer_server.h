@@ -40,6 +40,8 @@ struct ServerOptions {
   int keypoint_subsets = -1;
   /// pipeline::RunnerOptions::joint_placement_rounds for every model (-1: the default).
   int joint_placement_rounds = -1;
+  /// pipeline::RunnerOptions::keypoint_crop_rounds for every model (-1: the default).
+  int keypoint_crop_rounds = -1;
   /// pipeline::RunnerOptions::facing_vote_check for every model.
   bool facing_vote_check = true;
   /// pipeline::RunnerOptions::facing_overlay_check for every model.

@@ -33,6 +33,10 @@ ABSL_FLAG(int, joint_placement_rounds, -1,
           "rounds of joint placement from skinning weights after detection (0 = none, up to 8, "
           "-1 = the default, 2; each round runs the skinning network on 1,024 points of each "
           "mesh)");
+ABSL_FLAG(int, keypoint_crop_rounds, -1,
+          "rounds of the crop refiner after joint placement, for models that have one (0 = "
+          "none, up to 4, -1 = the default, 1; each corrects every keypoint from the mesh's "
+          "dense surface samples nearest to it)");
 ABSL_FLAG(bool, facing_vote_check, true,
           "turn an estimated facing round where the keypoint detector's votes are clearly "
           "sharper from behind and the facing network finds that plausible (extra detector "
@@ -88,6 +92,7 @@ int Run() {
   o.keypoint_readings = absl::GetFlag(FLAGS_keypoint_readings);
   o.keypoint_subsets = absl::GetFlag(FLAGS_keypoint_subsets);
   o.joint_placement_rounds = absl::GetFlag(FLAGS_joint_placement_rounds);
+  o.keypoint_crop_rounds = absl::GetFlag(FLAGS_keypoint_crop_rounds);
   o.facing_vote_check = absl::GetFlag(FLAGS_facing_vote_check);
   o.facing_overlay_check = absl::GetFlag(FLAGS_facing_overlay_check);
   o.skeleton_twist = absl::GetFlag(FLAGS_skeleton_twist);

@@ -129,7 +129,7 @@ if(POSETRANSFER_WITH_TORCH)
   posetransfer_add_test(model_test LABEL torch
     SOURCES pipeline/model/model_test.cc pipeline/model/joint_placement_test.cc
             pipeline/model/facing_vote_test.cc pipeline/model/facing_report_test.cc
-            pipeline/model/facing_overlay_test.cc
+            pipeline/model/facing_overlay_test.cc pipeline/model/keypoint_crops_test.cc
             testing/seeded_torch.cc testing/unseen_characters.cc
     LIBS posetransfer_train posetransfer_model posetransfer_inference posetransfer_synth
          posetransfer_eval posetransfer_codec)

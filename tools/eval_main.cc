@@ -69,6 +69,9 @@ ABSL_FLAG(int32_t, keypoint_subsets, -1,
 ABSL_FLAG(int32_t, joint_placement_rounds, -1,
           "With --model: rounds of joint placement from skinning weights "
           "(RunnerOptions::joint_placement_rounds; 0: none, -1: the default).");
+ABSL_FLAG(int32_t, keypoint_crop_rounds, -1,
+          "With --model: rounds of the crop refiner, for models that have one "
+          "(RunnerOptions::keypoint_crop_rounds; 0: none, -1: the default).");
 ABSL_FLAG(bool, facing_vote_check, true,
           "With --model: turn an estimated facing round where the detector's votes say so "
           "(RunnerOptions::facing_vote_check; --nofacing_vote_check: never).");
@@ -123,6 +126,7 @@ absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
        .keypoint_readings = absl::GetFlag(FLAGS_keypoint_readings),
        .keypoint_subsets = absl::GetFlag(FLAGS_keypoint_subsets),
        .joint_placement_rounds = absl::GetFlag(FLAGS_joint_placement_rounds),
+       .keypoint_crop_rounds = absl::GetFlag(FLAGS_keypoint_crop_rounds),
        .facing_vote_check = absl::GetFlag(FLAGS_facing_vote_check),
        .facing_overlay_check = absl::GetFlag(FLAGS_facing_overlay_check),
        .skeleton_twist = absl::GetFlag(FLAGS_skeleton_twist)});

@@ -58,6 +58,16 @@ ABSL_FLAG(int, keypoint_context_layers, -1,
           "Context layers of the keypoint detector's edge encoder (each over every point's "
           "nearest in feature space; they start adding nothing, so --init_from a model "
           "without them starts as it was); 0 = none (-1 = the preset's).");
+ABSL_FLAG(int, keypoint_crops, -1,
+          "1 = a crop refiner that corrects each keypoint from the dense surface samples "
+          "nearest to it (starts as the identity; trained by --crop_steps), 0 = none (-1 = "
+          "the preset's).");
+ABSL_FLAG(int64_t, crop_steps, -1,
+          "Steps of the crop phase, which trains only the crop refiner (needs "
+          "--keypoint_crops 1 and --facing_steps 0 --label_steps 0 --steps 0).");
+ABSL_FLAG(double, crop_noise, -1,
+          "The crop phase's largest standard deviation of a crop centre's noise about its "
+          "label, per axis, canonical units (the preset's: 0.03).");
 ABSL_FLAG(int, facing_check, -1,
           "1 = a front/back check of the facing estimate (a head on the detector's feature "
           "that turns a mesh round when it rejects its facing), 0 = none (-1 = the preset's).");
@@ -171,6 +181,7 @@ int main(int argc, char** argv) {
     config->label_steps = absl::GetFlag(FLAGS_label_steps);
   }
   if (absl::GetFlag(FLAGS_steps) >= 0) config->steps = absl::GetFlag(FLAGS_steps);
+  if (absl::GetFlag(FLAGS_crop_steps) >= 0) config->crop_steps = absl::GetFlag(FLAGS_crop_steps);
   if (absl::GetFlag(FLAGS_batch) > 0) config->batch = absl::GetFlag(FLAGS_batch);
   if (absl::GetFlag(FLAGS_validation_pairs) >= 0) {
     config->validation_pairs = absl::GetFlag(FLAGS_validation_pairs);
@@ -189,6 +200,9 @@ int main(int argc, char** argv) {
   }
   if (absl::GetFlag(FLAGS_keypoint_context_layers) >= 0) {
     config->net.keypoint_context_layers = absl::GetFlag(FLAGS_keypoint_context_layers);
+  }
+  if (absl::GetFlag(FLAGS_keypoint_crops) >= 0) {
+    config->net.keypoint_crops = absl::GetFlag(FLAGS_keypoint_crops) > 0;
   }
   if (absl::GetFlag(FLAGS_facing_check) >= 0) {
     config->net.facing_check = absl::GetFlag(FLAGS_facing_check) > 0;
@@ -211,6 +225,7 @@ int main(int argc, char** argv) {
                              {&FLAGS_self_weight, &config->loss.self},
                              {&FLAGS_labelled_self_weight, &config->loss.labelled_self},
                              {&FLAGS_facing_weight, &config->loss.facing},
+                             {&FLAGS_crop_noise, &config->loss.crop_noise},
                              {&FLAGS_learning_rate, &config->learning_rate},
                              {&FLAGS_whole_learning_rate, &config->whole_learning_rate},
                              {&FLAGS_spike_factor, &config->spike_factor}}) {

@@ -138,11 +138,19 @@ at::Tensor WeightsTensor(const AttributeValues& weights) {
 }
 
 // The networks' reading of canonical inputs with `facing` (undefined: estimated) and
-// `given` keypoints (undefined: detected, then placed from the weights).
+// `given` keypoints (undefined: detected, placed from the weights, then corrected by the
+// crop refiner where the inputs have dense samples).
 MeshAnalysis AnalyzeInputs(PoseTransferNet& net, const NetworkInputs& in,
                            const at::Tensor& facing, bool source, const at::Tensor& given) {
   MeshAnalysis m = net->Analyze(in.points, facing, source, in.samples, given);
-  if (!given.defined()) PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
+  if (given.defined()) return m;
+  PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
+  if (in.dense.defined()) {
+    for (int round = 0; round < net->keypoint_crop_rounds(); ++round) {
+      m.keypoints = net->CropRefinedKeypoints(in.dense, m.keypoints, m.facing);
+    }
+    m.twist = net->Twist(m.twist_global, m.keypoints);
+  }
   return m;
 }
 
@@ -201,6 +209,9 @@ NetworkInputs CanonicalInputs(const PoseTransferNet& net, const Mesh& mesh,
           PointsTensor(SurfaceSamples(canonical, mesh.F, net->options().surface_samples, r)));
     }
     in.samples = at::cat(readings, 1);
+  }
+  if (net->options().keypoint_crops && net->keypoint_crop_rounds() > 0) {
+    in.dense = PointsTensor(SurfaceSamples(canonical, mesh.F, kCropSamples));
   }
   return in;
 }
@@ -349,6 +360,13 @@ absl::Status ValidateRunnerOptions(const RunnerOptions& options) {
                      ": give 0 (none) to ", kMaxJointPlacementRounds, ", or -1 for the default (",
                      kDefaultJointPlacementRounds, ")"));
   }
+  if (options.keypoint_crop_rounds < -1 ||
+      options.keypoint_crop_rounds > kMaxKeypointCropRounds) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("keypoint_crop_rounds ", options.keypoint_crop_rounds, ": give 0 (none) to ",
+                     kMaxKeypointCropRounds, ", or -1 for the default (",
+                     kDefaultKeypointCropRounds, ")"));
+  }
   return ValidateFitSteps("fit_steps", options.fit_steps);
 }
 
@@ -368,6 +386,9 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   state->model.net->set_facing_overlay_check(options.facing_overlay_check);
   if (options.joint_placement_rounds >= 0) {
     state->model.net->set_joint_placement_rounds(options.joint_placement_rounds);
+  }
+  if (options.keypoint_crop_rounds >= 0) {
+    state->model.net->set_keypoint_crop_rounds(options.keypoint_crop_rounds);
   }
   if (options.fit_steps >= 0) state->model.net->set_default_fit_steps(options.fit_steps);
   state->joint_names = state->model.net->tree().joint_names();

@@ -57,6 +57,11 @@ struct RunnerOptions {
   /// bone to bone. Each round runs the skinning network once on 1,024 of the mesh's
   /// points, targets' too. -1: the default (2); the README has what it gains and costs.
   int joint_placement_rounds = -1;
+  /// Rounds of the crop refiner after detection and joint placement, for models that
+  /// have one (PoseTransferNetImpl::CropRefinedKeypoints; others ignore it): each corrects
+  /// every detected keypoint from the mesh's dense surface samples nearest to it. 0 =
+  /// none, at most kMaxKeypointCropRounds; -1: the default (1).
+  int keypoint_crop_rounds = -1;
   /// An estimated facing is turned round where the facing network finds the opposite
   /// plausible and the detector's votes are clearly sharper from that side
   /// (PoseTransferNetImpl::set_facing_vote_check, TurnByVotes; models with the learned
@@ -84,7 +89,8 @@ struct RunnerOptions {
 };
 
 /// InvalidArgument for options a runner cannot take (keypoint_readings,
-/// keypoint_subsets, joint_placement_rounds or fit_steps out of range), naming the option.
+/// keypoint_subsets, joint_placement_rounds, keypoint_crop_rounds or fit_steps out of
+/// range), naming the option.
 absl::Status ValidateRunnerOptions(const RunnerOptions& options);
 
 struct TransferOptions {

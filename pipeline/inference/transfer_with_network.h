@@ -11,9 +11,10 @@ namespace posetransfer::pipeline {
 
 /// What `net` reads of `mesh` in its canonical `frame` (ToCanonical): the vertices
 /// (1, #V, 3) and, for a model that reads surface samples, SurfaceSamples (1, S, 3;
-/// undefined otherwise). Floats.
+/// undefined otherwise); for a model with a crop refiner that runs (keypoint_crop_rounds
+/// > 0), kCropSamples of them (1, kCropSamples, 3; else undefined). Floats.
 struct NetworkInputs {
-  at::Tensor points, samples;
+  at::Tensor points, samples, dense;
 };
 NetworkInputs CanonicalInputs(const PoseTransferNet& net, const Mesh& mesh,
                               const CanonicalFrame& frame);

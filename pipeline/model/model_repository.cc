@@ -89,7 +89,8 @@ absl::StatusOr<PublishedModel> PublishModelVersion(const std::string& root,
                          {"surface_samples", net->options().surface_samples},
                          {"keypoint_refinement", net->options().keypoint_refinement},
                          {"keypoint_context_layers", net->options().keypoint_context_layers},
-                         {"facing_check", net->options().facing_check}};
+                         {"facing_check", net->options().facing_check},
+                         {"keypoint_crops", net->options().keypoint_crops}};
   manifest["training"] = nlohmann::json::parse(training_json.empty() ? "{}" : training_json);
   manifest["metrics"] = nlohmann::json::parse(metrics_json.empty() ? "{}" : metrics_json);
   manifest["files"] = {{"model.pt", {{"sha256", Sha256Hex(model_bytes)},
@@ -132,6 +133,7 @@ absl::StatusOr<LoadedModel> LoadModelVersion(const std::string& directory) {
     options.keypoint_refinement = manifest.at("network").value("keypoint_refinement", false);
     options.keypoint_context_layers = manifest.at("network").value("keypoint_context_layers", 0);
     options.facing_check = manifest.at("network").value("facing_check", false);
+    options.keypoint_crops = manifest.at("network").value("keypoint_crops", false);
     if (const absl::Status s = options.Validate(); !s.ok()) {
       return absl::InvalidArgumentError(absl::StrCat(manifest_path, ": ", s.message()));
     }

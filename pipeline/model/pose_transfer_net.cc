@@ -125,6 +125,25 @@ at::Tensor NearestNeighbours(const at::Tensor& points, int64_t k) {
   return out.to(points.device());
 }
 
+at::Tensor NearestToCentres(const at::Tensor& points, const at::Tensor& centres, int64_t count) {
+  const at::Tensor p = points.detach().to(at::kCPU, at::kFloat).contiguous();
+  const at::Tensor c = centres.detach().to(at::kCPU, at::kFloat).contiguous();
+  const int64_t b = p.size(0), n = p.size(1), k = c.size(1), m = std::min(count, n);
+  at::Tensor out = at::empty({b, k, m}, at::kLong);
+  for (int64_t i = 0; i < b; ++i) {
+    const Eigen::Map<const Vertices> P(p[i].data_ptr<float>(), n, 3);
+    const Eigen::Map<const Vertices> C(c[i].data_ptr<float>(), k, 3);
+    const KdTree tree(P);
+    int64_t* rows = out[i].data_ptr<int64_t>();
+    std::vector<KdTree::Neighbor> found;
+    for (int64_t j = 0; j < k; ++j) {
+      tree.KNearest(C.row(j).transpose(), static_cast<int>(m), &found);
+      for (int64_t t = 0; t < m; ++t) rows[j * m + t] = found[static_cast<size_t>(t)].index;
+    }
+  }
+  return out.to(points.device());
+}
+
 at::Tensor GatherNeighbours(const at::Tensor& values, const at::Tensor& neighbours) {
   const int64_t b = values.size(0), n = neighbours.size(1), k = neighbours.size(-1),
                 c = values.size(-1);
@@ -243,6 +262,12 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
   if (options.facing_check) {
     facing_check_head_ = register_module("facing_check_head", Mlp({g, h, 1}));
   }
+  if (options.keypoint_crops) {
+    keypoint_crop_near_ = register_module("keypoint_crop_near", Mlp({3, l, 2 * l}));
+    keypoint_crop_wide_ = register_module("keypoint_crop_wide", Mlp({3, l, 2 * l}));
+    keypoint_crop_head_ =
+        register_module("keypoint_crop_head", Mlp({4 * l + 4 * k, h, h, 3}));
+  }
   local_ = register_module("local_encoder", Mlp({3, l, l}));
   // Not "global": module names become identifiers in the saved TorchScript archive.
   global_ = register_module("global_encoder", Mlp({l, 2 * l, g}));
@@ -254,7 +279,8 @@ PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,
   // first stage's keypoints.
   torch::NoGradGuard no_grad;
   // The context layers start adding nothing: the detector starts as it was without them.
-  std::vector<torch::nn::Sequential*> from_zero = {&refine_head_, &keypoint_refine_head_};
+  std::vector<torch::nn::Sequential*> from_zero = {&refine_head_, &keypoint_refine_head_,
+                                                   &keypoint_crop_head_};
   for (torch::nn::Sequential& layer : keypoint_context_) from_zero.push_back(&layer);
   for (torch::nn::Sequential* head : from_zero) {
     if (!*head) continue;
@@ -529,6 +555,35 @@ MeshAnalysis PoseTransferNetImpl::Analyze(const at::Tensor& points, const at::Te
       subset_globals.empty() ? in().global : at::stack(subset_globals, 0).mean(0);
   m.twist = Twist(m.twist_global, m.keypoints);
   return m;
+}
+
+at::Tensor PoseTransferNetImpl::CropRefinedKeypoints(const at::Tensor& dense,
+                                                     const at::Tensor& keypoints,
+                                                     const at::Tensor& facing) {
+  TORCH_CHECK(keypoint_crop_head_, "CropRefinedKeypoints needs options().keypoint_crops");
+  const int64_t b = keypoints.size(0), k = tree_.num_joints();
+  const at::Tensor R = YawRotation(facing);  // rows p R face +Z
+  const at::Tensor aligned = at::matmul(dense, R);
+  const at::Tensor centres = at::matmul(keypoints, R);  // (B, K, 3)
+  // Each crop's points relative to its centre, x 10 (a crop is about 0.1 across), max-
+  // pooled through its MLP: (B, K, 2 l).
+  auto crop = [&](const at::Tensor& from, torch::nn::Sequential& mlp) {
+    const at::Tensor near = NearestToCentres(from, centres, kCropPoints);  // (B, K, m)
+    const int64_t m = near.size(-1);
+    const at::Tensor taken =
+        from.gather(1, near.flatten(1).unsqueeze(-1).expand({-1, -1, 3})).view({b, k, m, 3});
+    return std::get<0>(mlp->forward((taken - centres.unsqueeze(2)) * 10.0).max(2));
+  };
+  const at::Tensor near = crop(aligned, keypoint_crop_near_);
+  const at::Tensor wide = crop(EvenlySpaced(aligned, kCropWideSamples), keypoint_crop_wide_);
+  // Which joint each crop is of, and the other keypoints' offsets from it (x 10, clamped
+  // to +-2 as the second detector stage reads them).
+  const at::Tensor which = at::eye(k, keypoints.options()).unsqueeze(0).expand({b, k, k});
+  const at::Tensor others =
+      ((centres.unsqueeze(1) - centres.unsqueeze(2)) * 10.0).clamp(-2.0, 2.0).flatten(2);
+  const at::Tensor offset =
+      keypoint_crop_head_->forward(at::cat({near, wide, which, others}, -1)) * 0.1;
+  return at::matmul(centres + offset, R.transpose(-1, -2));
 }
 
 at::Tensor PoseTransferNetImpl::Twist(const at::Tensor& global, const at::Tensor& keypoints) {

@@ -55,6 +55,12 @@ struct PoseTransferNetOptions {
   /// detached, so it leaves the detector's training as it was. false = none (models made
   /// before this option).
   bool facing_check = false;
+  /// A crop refiner (CropRefinedKeypoints): each keypoint corrected from the dense surface
+  /// samples nearest to it (kCropPoints of kCropSamples, and as many of kCropWideSamples),
+  /// read close up in the frame facing +Z, with the other keypoints' offsets; its last
+  /// layer starts at zero, so it starts as the identity. false = none (models made before
+  /// this option).
+  bool keypoint_crops = false;
 
   /// InvalidArgument naming the first bad value.
   absl::Status Validate() const;
@@ -98,6 +104,10 @@ inline constexpr double kFacingMinConfidence = 0.5;
 /// Rounds of joint placement from skinning weights an analysis makes unless told otherwise
 /// (PoseTransferNetImpl::set_joint_placement_rounds).
 inline constexpr int kDefaultJointPlacementRounds = 2;
+/// Rounds of the crop refiner an analysis by a model with one makes unless told otherwise
+/// (PoseTransferNetImpl::set_keypoint_crop_rounds), and the most a runner takes.
+inline constexpr int kDefaultKeypointCropRounds = 1;
+inline constexpr int kMaxKeypointCropRounds = 4;
 /// Steps of the surface fit (pipeline/model/surface_fit.h) a transfer by a humanoid model
 /// makes unless told otherwise (PoseTransferNetImpl::set_default_fit_steps). One step
 /// gains on every list of the README and costs about 10 ms.
@@ -115,6 +125,12 @@ inline constexpr int64_t kKeypointPoints = 1024;
 /// spaced in input order): as many as a training mesh has at most, so a large mesh's
 /// global feature comes from as many points as in training, at a fraction of the cost.
 inline constexpr int64_t kPooledPoints = 1024;
+/// The crop refiner's dense surface samples of a mesh, the points each keypoint's crops
+/// take (the nearest of all of them, and as many of the first kCropWideSamples evenly
+/// spaced: a patch about four times as wide).
+inline constexpr int64_t kCropSamples = 4096;
+inline constexpr int64_t kCropWideSamples = 1024;
+inline constexpr int64_t kCropPoints = 96;
 static_assert(kFacingBins % kFacingTurns == 0 && kFacingTurns % 2 == 0);
 
 class PoseTransferNetImpl : public torch::nn::Module {
@@ -204,6 +220,15 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// identity.
   at::Tensor Refine(const MeshAnalysis& source, const at::Tensor& coarse);
 
+  /// The crop refiner (options().keypoint_crops): keypoints (B, K, 3), each moved by an
+  /// offset read from the kCropPoints of `dense` (B, S, 3; the mesh's dense surface
+  /// samples, kCropSamples of them) nearest to it and as many of its first
+  /// kCropWideSamples evenly spaced, all turned to face +Z by `facing` (B, 2), and from
+  /// the other keypoints' offsets from it. Same frame as the inputs. No gradient flows
+  /// through which points a crop takes.
+  at::Tensor CropRefinedKeypoints(const at::Tensor& dense, const at::Tensor& keypoints,
+                                  const at::Tensor& facing);
+
   /// Outside training the detector (with its own encoder, on a tree with MirrorJoints) also
   /// reads the mirror image of the points turned to face +Z (x -> -x) and averages both
   /// answers, left and right swapped back: more accurate keypoints for a second detector
@@ -230,6 +255,12 @@ class PoseTransferNetImpl : public torch::nn::Module {
   /// none. Not part of the checkpoint. Set before sharing the module.
   void set_joint_placement_rounds(int rounds) { joint_placement_rounds_ = rounds; }
   int joint_placement_rounds() const { return joint_placement_rounds_; }
+
+  /// Rounds of the crop refiner (options().keypoint_crops) that an analysis outside
+  /// training makes after detection and joint placement (AnalyzeWithNetwork): 0 = none.
+  /// Not part of the checkpoint. Set before sharing the module.
+  void set_keypoint_crop_rounds(int rounds) { keypoint_crop_rounds_ = rounds; }
+  int keypoint_crop_rounds() const { return keypoint_crop_rounds_; }
 
   /// Steps of the surface fit for transfers that do not ask for a number
   /// (TransferOptions::fit_steps = -1; AnalyzeWithNetwork's transfers), by models that
@@ -294,6 +325,7 @@ class PoseTransferNetImpl : public torch::nn::Module {
   int keypoint_readings_ = 1;
   int keypoint_subsets_ = 1;
   int joint_placement_rounds_ = kDefaultJointPlacementRounds;
+  int keypoint_crop_rounds_ = kDefaultKeypointCropRounds;
   int default_fit_steps_ = kDefaultSurfaceFitSteps;
   bool facing_vote_check_ = true;
   bool facing_overlay_check_ = true;
@@ -303,6 +335,8 @@ class PoseTransferNetImpl : public torch::nn::Module {
   torch::nn::Sequential facing_edges_{nullptr}, facing_encoder_{nullptr}, facing_head_{nullptr};
   torch::nn::Sequential keypoint_edges_{nullptr}, keypoint_encoder_{nullptr},
       keypoint_refine_head_{nullptr}, facing_check_head_{nullptr};
+  torch::nn::Sequential keypoint_crop_near_{nullptr}, keypoint_crop_wide_{nullptr},
+      keypoint_crop_head_{nullptr};
   std::vector<torch::nn::Sequential> keypoint_context_;  // options_.keypoint_context_layers
   torch::nn::Sequential local_{nullptr}, global_{nullptr}, keypoint_head_{nullptr},
       twist_head_{nullptr}, skin_head_{nullptr}, refine_head_{nullptr};
@@ -346,6 +380,10 @@ at::Tensor YawRotation(const at::Tensor& cos_sin);
 /// nearest first, equally near ones by index (exact: a k-d tree per row, on the CPU; no
 /// gradient flows through indices). Requires k < N.
 at::Tensor NearestNeighbours(const at::Tensor& points, int64_t k);
+
+/// Indices (B, K, m) of the m = min(count, N) points of `points` (B, N, 3) nearest to each
+/// of `centres` (B, K, 3), nearest first (exact, a k-d tree per row on the CPU; no gradient).
+at::Tensor NearestToCentres(const at::Tensor& points, const at::Tensor& centres, int64_t count);
 
 /// Up to `count` of points (B, N, D), evenly spaced in input order: (B, min(N, count), D).
 at::Tensor EvenlySpaced(const at::Tensor& points, int64_t count);

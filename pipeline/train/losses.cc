@@ -23,6 +23,21 @@ at::Tensor Canonical(const at::Tensor& points) {
   return (points - 0.5 * (lo + hi).detach()) / scale;
 }
 
+// The labelled facing (B, 2) of role r's meshes turned by their jitter
+// (TrainingBatch::facing_noise x LossWeights::facing_jitter).
+at::Tensor JitteredFacing(const at::Tensor& label, const TrainingBatch& batch, int r,
+                          const LossWeights& weights) {
+  const at::Tensor jitter = batch.facing_noise[r] * weights.facing_jitter;
+  return at::stack({label.select(-1, 0) * jitter.cos() - label.select(-1, 1) * jitter.sin(),
+                    label.select(-1, 1) * jitter.cos() + label.select(-1, 0) * jitter.sin()},
+                   -1);
+}
+
+// Mean squared distance of keypoints (B, K, 3) from role r's labels, over 4 roles.
+at::Tensor KeypointError(const at::Tensor& keypoints, const TrainingBatch& batch, int r) {
+  return (keypoints - batch.keypoints[r]).square().sum(-1).mean() / 4;
+}
+
 }  // namespace
 
 at::Tensor GmmPseudoLabels(const KinematicTree& tree, const at::Tensor& points,
@@ -47,8 +62,28 @@ StepLosses ComputeFacingLosses(PoseTransferNet& net, const TrainingBatch& batch)
                               4;
   }
   l.keypoint = l.coarse_keypoint = l.skin = l.cycle = l.self = l.labelled_self = l.edge =
-      l.facing_check = at::zeros_like(l.facing);
+      l.facing_check = l.crop_keypoint = at::zeros_like(l.facing);
   l.total = l.facing;
+  return l;
+}
+
+StepLosses ComputeCropLosses(PoseTransferNet& net, const TrainingBatch& batch,
+                             const LossWeights& weights) {
+  StepLosses l;
+  l.crop_keypoint = at::zeros({}, batch.points[0].options());
+  for (int r = 0; r < 4; ++r) {
+    TORCH_CHECK(batch.dense[r].defined(), "the crop phase needs the batch's dense samples");
+    const at::Tensor& label = batch.keypoints[r];
+    const at::Tensor facing = JitteredFacing(FacingFromJoints(net->tree(), label), batch, r, weights);
+    const at::Tensor spread = at::rand({label.size(0), label.size(1), 1}, label.options());
+    const at::Tensor centres = label + at::randn_like(label) * spread * weights.crop_noise;
+    l.crop_keypoint = l.crop_keypoint +
+                      KeypointError(net->CropRefinedKeypoints(batch.dense[r], centres, facing),
+                                    batch, r);
+  }
+  l.keypoint = l.coarse_keypoint = l.skin = l.cycle = l.self = l.labelled_self = l.edge =
+      l.facing = l.facing_check = at::zeros_like(l.crop_keypoint);
+  l.total = l.crop_keypoint;
   return l;
 }
 
@@ -67,15 +102,11 @@ void AnalyzeLabelled(PoseTransferNet& net, const TrainingBatch& batch, const Los
   l.coarse_keypoint = at::zeros_like(l.facing);
   l.facing_check = at::zeros_like(l.facing);
   auto error = [&](const at::Tensor& keypoints, int role) {
-    return (keypoints - batch.keypoints[role]).square().sum(-1).mean() / 4;
+    return KeypointError(keypoints, batch, role);
   };
   for (int r = 0; r < 4; ++r) {
     const at::Tensor label = FacingFromJoints(tree, batch.keypoints[r]);
-    const at::Tensor jitter = batch.facing_noise[r] * weights.facing_jitter;
-    const at::Tensor jittered = at::stack(
-        {label.select(-1, 0) * jitter.cos() - label.select(-1, 1) * jitter.sin(),
-         label.select(-1, 1) * jitter.cos() + label.select(-1, 0) * jitter.sin()},
-        -1);
+    const at::Tensor jittered = JitteredFacing(label, batch, r, weights);
     // Only the sources A and D are skinned and refined: B and C need no point encoding.
     analysis[r] = net->Analyze(batch.points[r], jittered, /*encode_points=*/r == 0 || r == 3);
     l.facing = l.facing + at::cross_entropy_loss(analysis[r].facing_logits, FacingBin(label)) / 4;
@@ -101,7 +132,7 @@ void AnalyzeLabelled(PoseTransferNet& net, const TrainingBatch& batch, const Los
         .mean();
   };
   l.skin = 0.5 * (skin_error(0, skin_a) + skin_error(3, skin_d));
-  l.cycle = l.self = l.labelled_self = l.edge = at::zeros_like(l.facing);
+  l.cycle = l.self = l.labelled_self = l.edge = l.crop_keypoint = at::zeros_like(l.facing);
 }
 
 }  // namespace

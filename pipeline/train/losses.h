@@ -32,6 +32,10 @@ struct LossWeights {
   double facing_check = 0.01;
   /// Sharpness T of the GMM pseudo labels softmax_k(-T d_ik / r_k).
   double gmm_temperature = 3.0;
+  /// The crop phase (ComputeCropLosses) centres each crop on its labelled keypoint plus
+  /// Gaussian noise whose standard deviation per axis is drawn per crop from
+  /// [0, crop_noise] (canonical units; 0.03 is about 5 cm on a standing humanoid).
+  double crop_noise = 0.03;
 };
 
 struct StepLosses {
@@ -43,6 +47,8 @@ struct StepLosses {
   /// The first detector stage's keypoint error, where the net refines its keypoints (else
   /// zero); it joins `keypoint` in `total` with the same weight (deep supervision).
   at::Tensor coarse_keypoint;
+  /// The crop refiner's keypoint error (ComputeCropLosses; zero elsewhere).
+  at::Tensor crop_keypoint;
 };
 
 /// GMM pseudo skinning labels (B, N, K) for points (B, N, 3) and labelled joints
@@ -66,6 +72,15 @@ StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
 /// run, the cycle, self, labelled self and edge terms are zero.
 StepLosses ComputeLabelLosses(PoseTransferNet& net, const TrainingBatch& batch,
                               const LossWeights& weights);
+
+/// The crop phase: `crop_keypoint`, the mean squared error of the crop refiner's keypoints
+/// (PoseTransferNetImpl::CropRefinedKeypoints on TrainingBatch::dense, which must be
+/// defined) from the labels, each crop centred on its label plus noise
+/// (LossWeights::crop_noise; at::randn, so at::manual_seed makes it repeatable), the meshes
+/// turned by their jittered labelled facing; `total` = `crop_keypoint`, the other terms
+/// zero. The networks before the keypoints run no further.
+StepLosses ComputeCropLosses(PoseTransferNet& net, const TrainingBatch& batch,
+                             const LossWeights& weights);
 
 /// The facing warm-up: only `facing` (the mean cross-entropy of FacingLogits over the
 /// 4 x B meshes of the batch) and `total` = `facing`; the other terms are zero.

@@ -62,7 +62,7 @@ bool SameModelAndData(const std::string& saved, const std::string& current) {
   if (a.is_discarded() || b.is_discarded()) return false;
   for (nlohmann::json* j : {&a, &b}) {
     // The schedule may change between runs: it is not the model or its data.
-    for (const char* key : {"facing_steps", "label_steps", "steps", "learning_rate",
+    for (const char* key : {"facing_steps", "label_steps", "steps", "crop_steps", "learning_rate",
                             "whole_learning_rate", "spike_factor"}) {
       j->erase(key);
     }
@@ -124,15 +124,29 @@ absl::Status TrainConfig::Validate() const {
   if (species != "humanoid" && species != "quadruped") {
     return absl::InvalidArgumentError("species must be humanoid or quadruped");
   }
-  if (steps < 0 || facing_steps < 0 || label_steps < 0 || batch < 1 || points < 16 ||
+  if (steps < 0 || facing_steps < 0 || label_steps < 0 || crop_steps < 0 || batch < 1 ||
+      points < 16 ||
       learning_rate <= 0 || !(whole_learning_rate >= 0) || !(spike_factor >= 0) ||
       log_every < 1 || checkpoint_every < 1 || validate_every < 1 || validation_pairs < 0) {
     return absl::InvalidArgumentError(
         "batch, points (>= 16), learning_rate and the intervals must be positive; the step "
         "counts, whole_learning_rate and spike_factor must not be negative");
   }
-  if (facing_steps + label_steps + steps < 1) {
-    return absl::InvalidArgumentError("facing_steps + label_steps + steps must be at least 1");
+  if (facing_steps + label_steps + steps + crop_steps < 1) {
+    return absl::InvalidArgumentError(
+        "facing_steps + label_steps + steps + crop_steps must be at least 1");
+  }
+  if (crop_steps > 0 && (!net.keypoint_crops || facing_steps + label_steps + steps > 0)) {
+    return absl::InvalidArgumentError(
+        "crop_steps trains the crop refiner alone: it needs keypoint_crops and facing_steps, "
+        "label_steps and steps 0");
+  }
+  if (crop_steps > 0 && freeze_detector) {
+    return absl::InvalidArgumentError(
+        "crop_steps trains only the crop refiner already: leave out freeze_detector");
+  }
+  if (!(loss.crop_noise >= 0 && loss.crop_noise <= 0.5)) {
+    return absl::InvalidArgumentError("crop_noise must be in [0, 0.5] (canonical units)");
   }
   PT_RETURN_IF_ERROR(net.Validate());
   if (!(augment.surface_fraction >= 0 && augment.surface_fraction <= 1)) {
@@ -230,7 +244,12 @@ std::string TrainConfig::ToJson() const {
   if (augment.extra_share >= 0) j["augment"]["extra_share"] = augment.extra_share;
   if (loss.labelled_self > 0) j["loss"]["labelled_self"] = loss.labelled_self;
   if (freeze_detector) j["freeze_detector"] = true;
+  if (crop_steps > 0) {
+    j["crop_steps"] = crop_steps;
+    j["loss"]["crop_noise"] = loss.crop_noise;
+  }
   if (net.keypoint_refinement) j["network"]["keypoint_refinement"] = true;
+  if (net.keypoint_crops) j["network"]["keypoint_crops"] = true;
   if (net.keypoint_context_layers > 0) {
     j["network"]["keypoint_context_layers"] = net.keypoint_context_layers;
   }
@@ -287,6 +306,11 @@ double LearningRate(const TrainConfig& config, int64_t step) {
     length = config.steps;
     if (config.whole_learning_rate > 0) lr = config.whole_learning_rate;
   }
+  if (step >= config.facing_steps + config.label_steps + config.steps) {
+    begin = config.facing_steps + config.label_steps + config.steps;
+    length = config.crop_steps;
+    lr = config.learning_rate;
+  }
   for (double f : {0.5, 0.7, 0.85, 0.95}) {
     if (step - begin >= static_cast<int64_t>(f * static_cast<double>(length))) lr *= 0.3;
   }
@@ -309,6 +333,7 @@ std::string TrainCommand(const TrainConfig& config) {
   add("facing_steps", config.facing_steps, preset->facing_steps);
   add("label_steps", config.label_steps, preset->label_steps);
   add("steps", config.steps, preset->steps);
+  add("crop_steps", config.crop_steps, preset->crop_steps);
   add("batch", config.batch, preset->batch);
   add("validation_pairs", config.validation_pairs, preset->validation_pairs);
   add("learning_rate", config.learning_rate, preset->learning_rate);
@@ -321,6 +346,8 @@ std::string TrainCommand(const TrainConfig& config) {
   add("keypoint_context_layers", config.net.keypoint_context_layers,
       preset->net.keypoint_context_layers);
   add("facing_check", config.net.facing_check, preset->net.facing_check);
+  add("keypoint_crops", config.net.keypoint_crops, preset->net.keypoint_crops);
+  add("crop_noise", config.loss.crop_noise, preset->loss.crop_noise);
   if (!config.init_from.empty()) absl::StrAppend(&command, " --init_from ", config.init_from);
   if (config.freeze_detector) absl::StrAppend(&command, " --freeze_detector");
   if (!config.extra_data.empty()) {
@@ -465,7 +492,8 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   PoseTransferNet net(*tree, config.net);
   std::vector<at::Tensor> trained;
   for (auto& p : net->named_parameters()) {
-    if (config.freeze_detector && ReadsTheMesh(p.key())) {
+    if ((config.freeze_detector && ReadsTheMesh(p.key())) ||
+        (config.crop_steps > 0 && !absl::StartsWith(p.key(), "keypoint_crop_"))) {
       p.value().requires_grad_(false);
     } else {
       trained.push_back(p.value());
@@ -548,30 +576,36 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   const std::string csv_path = config.work_dir + "/log.csv";
   std::ofstream csv;
   if (lead) csv.open(csv_path, step == 0 ? std::ios::trunc : std::ios::app);
-  if (lead && step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,coarse_keypoint,grad_norm,skipped,lr,steps_per_s,val_pmd,facing_check,labelled_self\n";
+  if (lead && step == 0) csv << "step,total,keypoint,skin,cycle,self,edge,facing,coarse_keypoint,grad_norm,skipped,lr,steps_per_s,val_pmd,facing_check,labelled_self,crop_keypoint\n";
   const std::string list = config.species;
   double last_val = -1;
   auto start = std::chrono::steady_clock::now();
   const int64_t first_step = step;
   const int64_t whole_model_from = config.facing_steps + config.label_steps;
-  const int64_t total_steps = whole_model_from + config.steps;
+  const int64_t crop_from = whole_model_from + config.steps;
+  const int64_t total_steps = crop_from + config.crop_steps;
+  AugmentOptions augment = config.augment;
+  if (config.crop_steps > 0) augment.dense_samples = kCropSamples;
   std::uniform_int_distribution<int> point_count(config.min_points > 0 ? config.min_points : config.points,
                                                  config.points);
   int64_t skipped = 0;  // updates skipped since the last log row
   while (step < total_steps) {
     // Each phase's loss has gradients of its own size.
-    if (step == config.facing_steps || step == whole_model_from) spike_guard.Reset();
+    if (step == config.facing_steps || step == whole_model_from || step == crop_from) {
+      spike_guard.Reset();
+    }
     const double lr = LearningRate(config, step);
     for (auto& group : optimizer->param_groups()) {
       static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
     }
     // Every rank draws the same global batch and takes its own rows of it.
     const TrainingBatch batch =
-        SliceBatch(SampleBatch(set, config.batch, point_count(rng), config.augment, rng),
+        SliceBatch(SampleBatch(set, config.batch, point_count(rng), augment, rng),
                    static_cast<int64_t>(dist.rank) * local_batch, local_batch);
     const StepLosses l = step < config.facing_steps ? ComputeFacingLosses(net, batch)
                          : step < whole_model_from ? ComputeLabelLosses(net, batch, config.loss)
-                                                   : ComputeLosses(net, batch, config.loss);
+                         : step < crop_from        ? ComputeLosses(net, batch, config.loss)
+                                                   : ComputeCropLosses(net, batch, config.loss);
     optimizer->zero_grad();
     l.total.backward();
     if (group) PT_RETURN_IF_ERROR(group->AverageGradients(net->parameters()));
@@ -607,18 +641,20 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
       const double values[] = {l.total.item<double>(), l.keypoint.item<double>(), l.skin.item<double>(),
                                l.cycle.item<double>(), l.self.item<double>(), l.edge.item<double>(),
                                l.facing.item<double>(), l.coarse_keypoint.item<double>(),
-                               l.facing_check.item<double>(), l.labelled_self.item<double>()};
-      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%d,%.3g,%.3f,%s,%.6g,%.6g\n", step,
+                               l.facing_check.item<double>(), l.labelled_self.item<double>(),
+                               l.crop_keypoint.item<double>()};
+      csv << absl::StrFormat("%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%d,%.3g,%.3f,%s,%.6g,%.6g,%.6g\n", step,
                              values[0], values[1], values[2], values[3], values[4], values[5],
                              values[6], values[7], grad_norm, skipped, lr, rate,
                              last_val >= 0 ? absl::StrFormat("%.3f", last_val) : "", values[8],
-                             values[9])
+                             values[9], values[10])
           << std::flush;
       skipped = 0;
       say(absl::StrFormat(
-          "step %d/%d  loss %.4g (kp %.3g skin %.3g cycle %.3g self %.3g%s facing %.3g%s)  grad %.3g  %.2f steps/s  ETA %.0f s%s",
+          "step %d/%d  loss %.4g (kp %.3g skin %.3g cycle %.3g self %.3g%s%s facing %.3g%s)  grad %.3g  %.2f steps/s  ETA %.0f s%s",
           step, total_steps, values[0], values[1], values[2], values[3], values[4],
-          config.loss.labelled_self > 0 ? absl::StrFormat(" labelled %.3g", values[9]) : "", values[6],
+          config.loss.labelled_self > 0 ? absl::StrFormat(" labelled %.3g", values[9]) : "",
+          config.crop_steps > 0 ? absl::StrFormat(" crop %.3g", values[10]) : "", values[6],
           config.net.facing_check ? absl::StrFormat(" check %.3g", values[8]) : "", grad_norm, rate, eta,
           last_val >= 0 ? absl::StrFormat("  val PMD %.2f", last_val) : ""));
     }

@@ -36,6 +36,11 @@ struct TrainConfig {
   int64_t facing_steps = 0;
   int64_t label_steps = 0;
   int64_t steps = 1000;
+  /// A fourth phase, after the others: only the crop refiner (net.keypoint_crops) trains
+  /// (ComputeCropLosses), every other parameter stays exactly as it starts. Needs
+  /// net.keypoint_crops and facing_steps = label_steps = steps = 0: a run of its own,
+  /// e.g. from `init_from`, so the detector it corrects is the one it was trained beside.
+  int64_t crop_steps = 0;
   /// Quadruples per step over all ranks (each rank takes batch / world_size of them).
   int batch = 4;
   int points = 1024;
@@ -91,7 +96,7 @@ absl::StatusOr<TrainConfig> PresetConfig(const std::string& preset);
 
 /// The learning rate of (0-based) `step`: the phase's peak rate (`learning_rate`, or
 /// `whole_learning_rate` in the whole-model phase when set) x 0.3 at 50, 70, 85 and 95% of
-/// the phase (facing, keypoint, whole model) the step is in.
+/// the phase (facing, keypoint, whole model, crop) the step is in.
 double LearningRate(const TrainConfig& config, int64_t step);
 
 /// The copy of the checkpoint Train keeps where a phase ends at `step` (facing_steps and

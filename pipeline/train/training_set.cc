@@ -214,7 +214,7 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
   std::normal_distribution<float> gauss(0.0f, 1.0f);
   const int k = static_cast<int>(set.identities[0].keypoints[0].rows());
   const HeadOfTree head = FindHead(set.tree);
-  std::vector<at::Tensor> pts[4], kps[4], world[4], center[4], scale[4];
+  std::vector<at::Tensor> pts[4], kps[4], world[4], center[4], scale[4], dense_points[4];
   std::vector<float> facing_noise[4];
   for (int b = 0; b < batch; ++b) {
     const size_t i1 = DrawIdentity(set, augment.extra_share, set.identities.size(), u, rng);
@@ -235,30 +235,36 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
             headless ? OutsideHead(at_p0, id.keypoints[p0], head, cut) : Iota(at_p0.rows());
         return cropped ? BelowHeight(at_p0, std::move(kept), crop_at) : kept;
       };
-      // One set of surface points or one vertex subset per identity.
-      std::vector<SurfacePoint> surface;
-      if (u(rng) < augment.surface_fraction) {
+      // `count` points spread over the part of the body this identity is read with.
+      auto surface_of_body = [&](int64_t count) {
         // A part of the body from more points: a head is far less than half of it, the
         // lowest 0.4 of its height more than a fifth.
-        const int drawn = cropped ? 5 * points : headless ? 2 * points : points;
-        surface = SampleSurface(id.poses[p0], id.faces, drawn, rng());
+        const int64_t drawn = cropped ? 5 * count : headless ? 2 * count : count;
+        std::vector<SurfacePoint> surface = SampleSurface(id.poses[p0], id.faces, drawn, rng());
         if ((headless || cropped) && !surface.empty()) {
           std::vector<int> body = kept_points(SurfacePositions(id.poses[p0], id.faces, surface));
-          if (body.size() < static_cast<size_t>(points)) body = Iota(surface.size());  // keep it all
+          if (body.size() < static_cast<size_t>(count)) body = Iota(surface.size());  // keep it all
           // Evenly spaced in SampleSurface's order (strata by height): over the whole part.
-          std::vector<SurfacePoint> spread(static_cast<size_t>(points));
+          std::vector<SurfacePoint> spread(static_cast<size_t>(count));
           for (size_t i = 0; i < spread.size(); ++i) {
             spread[i] = surface[static_cast<size_t>(body[i * body.size() / spread.size()])];
           }
           surface = std::move(spread);
         }
-      }
+        return surface;
+      };
+      // One set of surface points or one vertex subset per identity.
+      std::vector<SurfacePoint> surface;
+      if (u(rng) < augment.surface_fraction) surface = surface_of_body(points);
       std::vector<int> subset;
       if (surface.empty()) {
         std::vector<int> candidates = kept_points(id.poses[p0]);
         if (candidates.empty()) candidates = Iota(id.poses[0].rows());
         subset = RandomSubset(std::move(candidates), points, rng);
       }
+      const std::vector<SurfacePoint> dense =
+          augment.dense_samples > 0 ? surface_of_body(augment.dense_samples)
+                                    : std::vector<SurfacePoint>();
       const Eigen::Vector3f aniso(1 + augment.max_anisotropy * (2 * u(rng) - 1),
                                   1 + augment.max_anisotropy * (2 * u(rng) - 1),
                                   1 + augment.max_anisotropy * (2 * u(rng) - 1));
@@ -297,6 +303,12 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
         world[role].push_back(ToTensor(V));
         pts[role].push_back(ToTensor(ToCanonical(noisy, frame)));
         kps[role].push_back(ToTensor(ToCanonical(K, frame)));
+        if (augment.dense_samples > 0) {
+          // A mesh without a triangle of positive area has its vertices.
+          const Vertices D =
+              dense.empty() ? id.poses[p] : SurfacePositions(id.poses[p], id.faces, dense);
+          dense_points[role].push_back(ToTensor(ToCanonical(D * R.transpose(), frame)));
+        }
         center[role].push_back(ToTensor(frame.center.transpose().cast<float>()).view({1, 3}));
         scale[role].push_back(at::full({1, 1}, s));
         facing_noise[role].push_back(gauss(rng));
@@ -311,6 +323,7 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
     out.center[r] = at::stack(center[r]);
     out.scale[r] = at::stack(scale[r]);
     out.facing_noise[r] = at::tensor(facing_noise[r]);
+    if (augment.dense_samples > 0) out.dense[r] = at::stack(dense_points[r]);
   }
   return out;
 }
@@ -323,8 +336,9 @@ TrainingBatch SliceBatch(const TrainingBatch& batch, int64_t begin, int64_t coun
                             {&batch.world[r], &out.world[r]},
                             {&batch.center[r], &out.center[r]},
                             {&batch.scale[r], &out.scale[r]},
-                            {&batch.facing_noise[r], &out.facing_noise[r]}}) {
-      *to = from->narrow(0, begin, count);
+                            {&batch.facing_noise[r], &out.facing_noise[r]},
+                            {&batch.dense[r], &out.dense[r]}}) {
+      if (from->defined()) *to = from->narrow(0, begin, count);
     }
   }
   return out;

@@ -77,6 +77,10 @@ struct AugmentOptions {
   /// identity is equally likely, and no extra number is drawn from the rng. Ignored when
   /// either group is empty.
   double extra_share = -1;
+  /// Dense surface samples of each mesh for the crop refiner (TrainingBatch::dense; the
+  /// same part of the body the mesh is read with); 0 = none, and nothing more is drawn
+  /// from the rng.
+  int64_t dense_samples = 0;
 };
 
 /// One batch of quadruples. Role r: 0 = A (identity 1, pose a: the source), 1 = B
@@ -90,6 +94,8 @@ struct TrainingBatch {
   at::Tensor center[4];     // (B, 1, 3) canonical frame: world = canonical * scale + center
   at::Tensor scale[4];      // (B, 1, 1)
   at::Tensor facing_noise[4];  // (B,) standard normal draws for the facing jitter
+  at::Tensor dense[4];  // (B, AugmentOptions::dense_samples, 3) canonical, without noise
+                        // (undefined where dense_samples is 0)
 };
 
 TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,

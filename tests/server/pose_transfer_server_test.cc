@@ -644,6 +644,7 @@ TEST_F(ServerTest, StartFailsCleanlyWhenThePortIsTaken) {
     EXPECT_THAT(std::string(refused.status().message()), HasSubstr(option));
   };
   expect_refused([](ServerOptions& o) { o.joint_placement_rounds = 9; }, "joint_placement_rounds");
+  expect_refused([](ServerOptions& o) { o.keypoint_crop_rounds = 5; }, "keypoint_crop_rounds");
   expect_refused([](ServerOptions& o) { o.keypoint_readings = 0; }, "keypoint_readings");
   expect_refused([](ServerOptions& o) { o.keypoint_subsets = 5; }, "keypoint_subsets");
 }

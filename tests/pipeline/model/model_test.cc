@@ -1622,6 +1622,85 @@ TEST(Trainer, FrozenDetectorKeepsHowAMeshIsRead) {
   std::filesystem::remove_all(root);
 }
 
+// The crop phase trains the crop refiner alone, from a version without one: every other
+// parameter stays exactly as it was, the refiner moves, and the version runs it.
+TEST(Trainer, CropPhaseTrainsOnlyTheCropRefiner) {
+  const std::string root = TempDir("crops");
+  PT_ASSERT_OK_AND_ASSIGN(TrainConfig config, SmallRunConfig(root));
+  config.facing_steps = 2;
+  config.label_steps = 2;
+  config.steps = 2;
+  config.work_dir = root + "/work_start";
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel start, Train(config, [](const std::string&) {}));
+  config.init_from = start.directory;
+  config.work_dir = root + "/work_crops";
+  config.crop_steps = 100;
+  config.learning_rate = 3e-3;
+  EXPECT_THAT(config.Validate(), StatusIs(absl::StatusCode::kInvalidArgument,
+                                          ::testing::HasSubstr("keypoint_crops")));
+  config.net.keypoint_crops = true;
+  EXPECT_THAT(config.Validate(), StatusIs(absl::StatusCode::kInvalidArgument,
+                                          ::testing::HasSubstr("steps 0")));
+  config.facing_steps = config.label_steps = config.steps = 0;
+  config.freeze_detector = true;
+  EXPECT_THAT(config.Validate(), StatusIs(absl::StatusCode::kInvalidArgument,
+                                          ::testing::HasSubstr("freeze_detector")));
+  config.freeze_detector = false;
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel tuned, Train(config, [](const std::string&) {}));
+  PT_ASSERT_OK_AND_ASSIGN(const LoadedModel before, LoadModelVersion(start.directory));
+  PT_ASSERT_OK_AND_ASSIGN(LoadedModel after, LoadModelVersion(tuned.directory));
+  EXPECT_TRUE(after.net->options().keypoint_crops);
+  EXPECT_THAT(after.manifest_json, ::testing::HasSubstr("--crop_steps 100"));
+  EXPECT_THAT(after.manifest_json, ::testing::HasSubstr("--keypoint_crops 1"));
+  const auto kept = before.net->named_parameters();
+  int crop_parameters = 0;
+  for (const auto& p : after.net->named_parameters()) {
+    if (absl::StartsWith(p.key(), "keypoint_crop_")) {
+      ++crop_parameters;
+      ASSERT_EQ(kept.find(p.key()), nullptr) << p.key();
+    } else {
+      EXPECT_TRUE(at::equal(p.value(), kept[p.key()])) << p.key();
+    }
+  }
+  EXPECT_GT(crop_parameters, 0);
+  // On a batch of its own, the trained refiner is closer to the labels than the identity
+  // (its last layer zeroed), the same noise for both.
+  PT_ASSERT_OK_AND_ASSIGN(const TrainingSet set, TrainingSet::Load(config.data, "humanoid"));
+  AugmentOptions augment;
+  augment.dense_samples = kCropSamples;
+  std::mt19937_64 rng(11);
+  const TrainingBatch batch = SampleBatch(set, 8, 512, augment, rng);
+  auto crop_loss = [&] {
+    at::manual_seed(5);
+    torch::NoGradGuard no_grad;
+    return ComputeCropLosses(after.net, batch, config.loss).crop_keypoint.item<double>();
+  };
+  const double trained = crop_loss();
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : after.net->named_parameters()) {
+      if (absl::StartsWith(p.key(), "keypoint_crop_head.4")) p.value().zero_();
+    }
+  }
+  EXPECT_LT(trained, 0.95 * crop_loss());
+  // The published version's transfers run the refiner: its keypoints differ from the
+  // same version's with none.
+  PT_ASSERT_OK_AND_ASSIGN(const AttributedMesh sample,
+                          ReadMeshFile(POSETRANSFER_SOURCE_DIR "/samples/humanoid_src.obj"));
+  auto keypoints = [&](int rounds) -> absl::StatusOr<Keypoints> {
+    PT_ASSIGN_OR_RETURN(auto runner, PoseTransferRunner::Load(
+                                         tuned.directory, {.keypoint_crop_rounds = rounds}));
+    PT_ASSIGN_OR_RETURN(const AnalysisResult a, runner->Analyze(sample.mesh, {}));
+    return a.keypoints;
+  };
+  PT_ASSERT_OK_AND_ASSIGN(const Keypoints with, keypoints(1));
+  PT_ASSERT_OK_AND_ASSIGN(const Keypoints without, keypoints(0));
+  EXPECT_GT((with - without).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_THAT(PoseTransferRunner::Load(tuned.directory, {.keypoint_crop_rounds = 5}).status(),
+              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("keypoint_crop_rounds")));
+  std::filesystem::remove_all(root);
+}
+
 // Each phase starts at the full rate and decays x0.3 at 50, 70, 85 and 95% of itself; an
 // empty phase is skipped.
 TEST(Trainer, EachPhaseDecaysItsOwnLearningRate) {

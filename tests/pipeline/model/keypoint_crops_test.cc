@@ -1,0 +1,191 @@
+// The crop refiner: which points a crop takes, that it starts as the identity and learns,
+// that it reads a mesh in the frame of its facing, and the training batch's dense samples.
+#include <cmath>
+#include <random>
+#include <set>
+#include <string>
+
+#include <ATen/ATen.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <torch/nn.h>
+#include <torch/optim/adam.h>
+
+#include "pipeline/geometry/canonical_frame.h"
+#include "pipeline/model/pose_transfer_net.h"
+#include "pipeline/skeleton/standard_trees.h"
+#include "pipeline/synth/character.h"
+#include "pipeline/synth/pose_mesh.h"
+#include "pipeline/synth/poses.h"
+#include "pipeline/train/losses.h"
+#include "pipeline/train/training_set.h"
+#include "absl/strings/match.h"
+
+namespace posetransfer::pipeline {
+namespace {
+
+PoseTransferNet CropNet(uint64_t seed) {
+  at::manual_seed(seed);
+  PoseTransferNetOptions options{16, 32, 32};
+  options.keypoint_crops = true;
+  return PoseTransferNet(Humanoid24Tree(), options);
+}
+
+// Two humanoid identities with three poses each, with their faces (the crop phase samples
+// their surface densely).
+TrainingSet TwoIdentities() {
+  TrainingSet set;
+  set.tree = "humanoid-24";
+  const KinematicTree& tree = Humanoid24Tree();
+  std::mt19937_64 rng(5);
+  for (int i = 0; i < 2; ++i) {
+    const synth::Character c = synth::BuildCharacter(tree, "c", 60 + i);
+    TrainingIdentity id;
+    id.id = "c" + std::to_string(i);
+    id.faces = c.train.mesh.F;
+    for (int p = 0; p < 3; ++p) {
+      const synth::PosedMesh posed = synth::PoseRestMesh(
+          tree, c.rest_joints, c.train.mesh.V, c.train.weights, synth::SamplePose(tree, rng));
+      id.poses.push_back(posed.V);
+      id.keypoints.push_back(posed.joints);
+    }
+    set.identities.push_back(std::move(id));
+  }
+  return set;
+}
+
+TEST(NearestToCentres, MatchesBruteForce) {
+  at::manual_seed(1);
+  const at::Tensor points = at::rand({2, 300, 3});
+  const at::Tensor centres = at::rand({2, 5, 3});
+  const at::Tensor found = NearestToCentres(points, centres, 7);
+  ASSERT_EQ(found.sizes(), (at::IntArrayRef{2, 5, 7}));
+  for (int64_t b = 0; b < 2; ++b) {
+    for (int64_t k = 0; k < 5; ++k) {
+      const at::Tensor d = (points[b] - centres[b][k]).square().sum(-1);
+      const at::Tensor expected = std::get<1>(d.topk(7, -1, /*largest=*/false, /*sorted=*/true));
+      EXPECT_TRUE(at::equal(found[b][k], expected)) << b << " " << k;
+    }
+  }
+  // Fewer points than asked: every point, nearest first.
+  EXPECT_EQ(NearestToCentres(points.narrow(1, 0, 4), centres, 7).size(-1), 4);
+}
+
+TEST(CropRefiner, StartsAsTheIdentityAndLearns) {
+  PoseTransferNet net = CropNet(2);
+  const at::Tensor dense = at::rand({2, 600, 3}) - 0.5;
+  const at::Tensor keypoints = (at::rand({2, 24, 3}) - 0.5) * 0.8;
+  const at::Tensor facing = at::tensor({1.0f, 0.0f, 0.6f, 0.8f}).view({2, 2});
+  // Turned to face +Z and back: equal up to rounding.
+  EXPECT_LT((net->CropRefinedKeypoints(dense, keypoints, facing) - keypoints).abs().max().item<double>(),
+            1e-6);
+  // Only the crop refiner's modules are in the new parameters.
+  std::set<std::string> crop_modules;
+  for (const auto& p : net->named_parameters()) {
+    if (absl::StartsWith(p.key(), "keypoint_crop_")) crop_modules.insert(p.key().substr(0, p.key().find('.')));
+  }
+  EXPECT_EQ(crop_modules, (std::set<std::string>{"keypoint_crop_head", "keypoint_crop_near",
+                                                  "keypoint_crop_wide"}));
+  // A few steps towards keypoints 0.02 off move them there.
+  const at::Tensor target = keypoints + 0.02;
+  torch::optim::Adam adam(net->parameters(), 1e-2);
+  auto error = [&] {
+    return (net->CropRefinedKeypoints(dense, keypoints, facing) - target).square().mean();
+  };
+  const double before = error().item<double>();
+  for (int step = 0; step < 30; ++step) {
+    adam.zero_grad();
+    error().backward();
+    adam.step();
+  }
+  EXPECT_LT(error().item<double>(), 0.25 * before);
+}
+
+// The crops are read facing +Z: a mesh and its keypoints turned about +Y, with their facing,
+// give the same corrections turned; given another facing, the answer differs.
+TEST(CropRefiner, ReadsTheMeshInTheFrameOfItsFacing) {
+  PoseTransferNet net = CropNet(3);
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : net->named_parameters()) {
+      if (absl::StartsWith(p.key(), "keypoint_crop_head")) p.value().normal_(0.0, 0.3);
+    }
+  }
+  const at::Tensor dense = at::rand({1, 800, 3}) - 0.5;
+  const at::Tensor keypoints = (at::rand({1, 24, 3}) - 0.5) * 0.8;
+  const at::Tensor facing = at::tensor({1.0f, 0.0f}).view({1, 2});
+  const double yaw = 0.7;
+  const at::Tensor turn = YawRotation(at::tensor({static_cast<float>(std::cos(yaw)),
+                                                  static_cast<float>(std::sin(yaw))})
+                                          .view({1, 2}));
+  // Points turned by rows p R^T; the facing turned with them.
+  const at::Tensor turned_facing = at::matmul(
+      at::tensor({0.0f, 0.0f, 1.0f}).view({1, 1, 3}), turn.transpose(-1, -2));
+  const at::Tensor facing_of_turned =
+      at::stack({turned_facing[0][0][2], turned_facing[0][0][0]}).view({1, 2});
+  const at::Tensor plain = net->CropRefinedKeypoints(dense, keypoints, facing);
+  const at::Tensor turned =
+      net->CropRefinedKeypoints(at::matmul(dense, turn.transpose(-1, -2)),
+                                at::matmul(keypoints, turn.transpose(-1, -2)), facing_of_turned);
+  EXPECT_GT((plain - keypoints).abs().max().item<double>(), 1e-3);
+  EXPECT_LT((at::matmul(plain, turn.transpose(-1, -2)) - turned).abs().max().item<double>(), 1e-4);
+  const at::Tensor other = net->CropRefinedKeypoints(
+      dense, keypoints, at::tensor({0.0f, 1.0f}).view({1, 2}));
+  EXPECT_GT((other - plain).abs().max().item<double>(), 1e-3);
+}
+
+// The batch's dense samples lie on the same meshes, in the same canonical frame, as its
+// points; without them nothing is sampled.
+TEST(SampleBatch, DenseSamplesShareTheMeshesFrame) {
+  const TrainingSet set = TwoIdentities();
+  AugmentOptions augment;
+  augment.surface_fraction = 1.0;
+  augment.dense_samples = 2048;
+  std::mt19937_64 rng(7);
+  const TrainingBatch batch = SampleBatch(set, 2, 256, augment, rng);
+  for (int r = 0; r < 4; ++r) {
+    ASSERT_TRUE(batch.dense[r].defined());
+    ASSERT_EQ(batch.dense[r].sizes(), (at::IntArrayRef{2, 2048, 3}));
+    // Every sparse point is near a dense one, and the two boxes agree.
+    const at::Tensor d = at::cdist(batch.points[r], batch.dense[r]);
+    EXPECT_LT(std::get<0>(d.min(-1)).max().item<double>(), 0.08) << r;
+    const at::Tensor lo = std::get<0>(batch.dense[r].min(1)), hi = std::get<0>(batch.dense[r].max(1));
+    EXPECT_LT((lo - std::get<0>(batch.points[r].min(1))).abs().max().item<double>(), 0.08);
+    EXPECT_LT((hi - std::get<0>(batch.points[r].max(1))).abs().max().item<double>(), 0.08);
+  }
+  augment.dense_samples = 0;
+  const TrainingBatch plain = SampleBatch(set, 2, 256, augment, rng);
+  for (int r = 0; r < 4; ++r) EXPECT_FALSE(plain.dense[r].defined());
+}
+
+// The crop phase's loss reads only the crop refiner: its gradients reach the crop modules
+// and no other; an untrained refiner's loss is the noise's (3 x the mean variance).
+TEST(Losses, CropPhaseTrainsTheCropRefinerAlone) {
+  const TrainingSet set = TwoIdentities();
+  AugmentOptions augment;
+  augment.dense_samples = 1024;
+  std::mt19937_64 rng(9);
+  const TrainingBatch batch = SampleBatch(set, 2, 256, augment, rng);
+  PoseTransferNet net = CropNet(4);
+  LossWeights weights;
+  weights.crop_noise = 0.03;
+  const StepLosses l = ComputeCropLosses(net, batch, weights);
+  EXPECT_TRUE(at::equal(l.total, l.crop_keypoint));
+  EXPECT_EQ(l.keypoint.item<double>(), 0.0);
+  // sigma ~ U(0, s) per crop: E|n|^2 = 3 s^2 / 3 = s^2, up to sampling.
+  EXPECT_NEAR(l.crop_keypoint.item<double>(), 0.03 * 0.03, 0.3 * 0.03 * 0.03);
+  l.total.backward();
+  for (const auto& p : net->named_parameters()) {
+    const bool crop = absl::StartsWith(p.key(), "keypoint_crop_");
+    const bool has_gradient = p.value().grad().defined() && p.value().grad().abs().sum().item<double>() > 0;
+    // The head's last layer starts at zero, so only it gets a gradient at first.
+    if (crop && absl::StartsWith(p.key(), "keypoint_crop_head.4")) {
+      EXPECT_TRUE(has_gradient) << p.key();
+    } else if (!crop) {
+      EXPECT_FALSE(has_gradient) << p.key();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace posetransfer::pipeline
