@@ -35,7 +35,7 @@ ABSL_FLAG(int, joint_placement_rounds, -1,
           "mesh)");
 ABSL_FLAG(int, keypoint_crop_rounds, -1,
           "rounds of the crop refiner after joint placement, for models that have one (0 = "
-          "none, up to 4, -1 = the default, 1; each corrects every keypoint from the mesh's "
+          "none, up to 4, -1 = the default, 2; each corrects every keypoint from the mesh's "
           "dense surface samples nearest to it)");
 ABSL_FLAG(bool, facing_vote_check, true,
           "turn an estimated facing round where the keypoint detector's votes are clearly "

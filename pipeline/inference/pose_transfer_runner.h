@@ -60,7 +60,7 @@ struct RunnerOptions {
   /// Rounds of the crop refiner after detection and joint placement, for models that
   /// have one (PoseTransferNetImpl::CropRefinedKeypoints; others ignore it): each corrects
   /// every detected keypoint from the mesh's dense surface samples nearest to it. 0 =
-  /// none, at most kMaxKeypointCropRounds; -1: the default (1).
+  /// none, at most kMaxKeypointCropRounds; -1: the default (kDefaultKeypointCropRounds, 2).
   int keypoint_crop_rounds = -1;
   /// An estimated facing is turned round where the facing network finds the opposite
   /// plausible and the detector's votes are clearly sharper from that side

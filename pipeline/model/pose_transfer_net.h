@@ -106,7 +106,7 @@ inline constexpr double kFacingMinConfidence = 0.5;
 inline constexpr int kDefaultJointPlacementRounds = 2;
 /// Rounds of the crop refiner an analysis by a model with one makes unless told otherwise
 /// (PoseTransferNetImpl::set_keypoint_crop_rounds), and the most a runner takes.
-inline constexpr int kDefaultKeypointCropRounds = 1;
+inline constexpr int kDefaultKeypointCropRounds = 2;
 inline constexpr int kMaxKeypointCropRounds = 4;
 /// Steps of the surface fit (pipeline/model/surface_fit.h) a transfer by a humanoid model
 /// makes unless told otherwise (PoseTransferNetImpl::set_default_fit_steps). One step
