@@ -81,12 +81,15 @@ grep -q '"skins":1' "$work/out.txt"
 expect_code 0 cli transfer "$work/rig.glb" "$src" -o "$work/kept.glb"
 gltf_check inspect "$work/kept.glb" --vertices "$tgt_vertices" --joints 24
 # Rig files: the source's predicted rig (analyze --rig_out) sent back as its own stands
-# for what the server reads of it (the same result within 1% of the diagonal); a target
-# takes a rig file's joints; broken or mismatched files are refused.
+# for what the server reads of it (the same result within 2% of the diagonal: a rig's
+# source is read facing its joints' facing, and its twist from the whole set of samples,
+# where the server reads the facing network's estimate and two subsets; measured 0.32%
+# without the crop refiner, 1.11% with its two rounds, which move the joints the rig
+# carries); a target takes a rig file's joints; broken or mismatched files are refused.
 expect_code 0 cli analyze "$src" -o "$work/src_rig.glb" --rig_out "$work/src_rig.json"
 grep -q '"joints":{"pelvis":\[' "$work/src_rig.json"
 expect_code 0 cli transfer "$src" "$tgt" -o "$work/rigged.obj" --source_rig "$work/src_rig.json"
-expect_code 0 meshtool compare "$work/ref.obj" "$work/rigged.obj" --tolerance 0.01
+expect_code 0 meshtool compare "$work/ref.obj" "$work/rigged.obj" --tolerance 0.02
 expect_code 0 cli transfer "$src" "$tgt" -o "$work/rigged_both.obj" \
   --source_rig "$work/src_rig.json" --target_rig "$work/rig.json"
 expect_code 3 cli transfer "$src" "$tgt" -o "$work/x.obj" --source_rig "$work/rig.json"

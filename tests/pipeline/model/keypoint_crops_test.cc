@@ -4,6 +4,7 @@
 #include <random>
 #include <set>
 #include <string>
+#include <vector>
 
 #include <ATen/ATen.h>
 #include <gmock/gmock.h>
@@ -14,12 +15,10 @@
 #include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/model/pose_transfer_net.h"
 #include "pipeline/skeleton/standard_trees.h"
-#include "pipeline/synth/character.h"
-#include "pipeline/synth/pose_mesh.h"
-#include "pipeline/synth/poses.h"
 #include "pipeline/train/losses.h"
 #include "pipeline/train/training_set.h"
 #include "absl/strings/match.h"
+#include "tests/testing/unseen_characters.h"
 
 namespace posetransfer::pipeline {
 namespace {
@@ -31,25 +30,21 @@ PoseTransferNet CropNet(uint64_t seed) {
   return PoseTransferNet(Humanoid24Tree(), options);
 }
 
-// Two humanoid identities with three poses each, with their faces (the crop phase samples
-// their surface densely).
+// Two unseen humanoid identities with three poses each, with their faces (the crop phase
+// samples their surface densely).
 TrainingSet TwoIdentities() {
   TrainingSet set;
   set.tree = "humanoid-24";
-  const KinematicTree& tree = Humanoid24Tree();
-  std::mt19937_64 rng(5);
-  for (int i = 0; i < 2; ++i) {
-    const synth::Character c = synth::BuildCharacter(tree, "c", 60 + i);
-    TrainingIdentity id;
-    id.id = "c" + std::to_string(i);
-    id.faces = c.train.mesh.F;
-    for (int p = 0; p < 3; ++p) {
-      const synth::PosedMesh posed = synth::PoseRestMesh(
-          tree, c.rest_joints, c.train.mesh.V, c.train.weights, synth::SamplePose(tree, rng));
-      id.poses.push_back(posed.V);
-      id.keypoints.push_back(posed.joints);
+  const std::vector<testing::UnseenMesh> meshes =
+      testing::UnseenPosedMeshes(Humanoid24Tree(), 2, 3, /*first_seed=*/60, /*pose_seed=*/5);
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    if (i % 3 == 0) {
+      set.identities.emplace_back();
+      set.identities.back().id = "c" + std::to_string(i / 3);
+      set.identities.back().faces = meshes[i].mesh.F;
     }
-    set.identities.push_back(std::move(id));
+    set.identities.back().poses.push_back(meshes[i].mesh.V);
+    set.identities.back().keypoints.push_back(meshes[i].joints);
   }
   return set;
 }
