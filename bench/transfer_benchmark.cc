@@ -1,7 +1,8 @@
 // Per-request cost of the shipped humanoid model on this machine: one transfer of two
 // ~7k-vertex meshes through PoseTransferRunner, and its parts (a cached source skips its
 // analysis; a sphere, whose facing is ambiguous, gets the 8-turn facing ensemble and the
-// vote check of its facing, and as a target the overlay check of its facing).
+// vote check of its facing, and as a target the overlay check of its facing; the sampling
+// of a mesh's surface).
 //   build/bin/transfer_benchmark [--benchmark_filter=...]
 // Reads the newest version of models/humanoid (or the version directory in the
 // POSETRANSFER_MODEL environment variable) and samples/ relative to the project root
@@ -15,6 +16,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "pipeline/codec/mesh_file.h"
+#include "pipeline/geometry/surface_samples.h"
 #include "pipeline/inference/pose_transfer_runner.h"
 #include "pipeline/model/model_repository.h"
 #include "tests/testing/test_meshes.h"
@@ -164,6 +166,28 @@ BENCHMARK(BM_TransferCachedSource)
     ->Arg(30)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// The sampling of the 6,710-vertex sample's surface a transfer makes per mesh: the
+// triangles' order (OrderSurface), then the points of each sampling from it (argument:
+// how many; 1,024 for the detector, kCropSamples for the crop refiner).
+void BM_OrderSurface(benchmark::State& state) {
+  const Fixture* f = Load();
+  for (auto _ : state) {
+    SurfaceOrder order = OrderSurface(f->target.V, f->target.F);
+    benchmark::DoNotOptimize(order);
+  }
+}
+BENCHMARK(BM_OrderSurface)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_SurfaceSamplesFromOrder(benchmark::State& state) {
+  const Fixture* f = Load();
+  const SurfaceOrder order = OrderSurface(f->target.V, f->target.F);
+  for (auto _ : state) {
+    Vertices samples = SurfaceSamples(f->target.V, f->target.F, order, state.range(0));
+    benchmark::DoNotOptimize(samples);
+  }
+}
+BENCHMARK(BM_SurfaceSamplesFromOrder)->Arg(1024)->Arg(4096)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace posetransfer::pipeline

@@ -68,6 +68,12 @@ ABSL_FLAG(int64_t, crop_steps, -1,
 ABSL_FLAG(double, crop_noise, -1,
           "The crop phase's largest standard deviation of a crop centre's noise about its "
           "label, per axis, canonical units (the preset's: 0.03).");
+ABSL_FLAG(double, crop_detected_share, -1,
+          "Share of the crop phase's meshes whose crops are centred on the detector's own "
+          "(placed) keypoints instead of label + noise, in [0, 1] (the preset's: 0).");
+ABSL_FLAG(int, crop_rounds, -1,
+          "Rounds of the crop refiner per crop in the crop phase, each from the last one's "
+          "keypoints, as a runner's rounds (the preset's: 1).");
 ABSL_FLAG(int, facing_check, -1,
           "1 = a front/back check of the facing estimate (a head on the detector's feature "
           "that turns a mesh round when it rejects its facing), 0 = none (-1 = the preset's).");
@@ -182,6 +188,7 @@ int main(int argc, char** argv) {
   }
   if (absl::GetFlag(FLAGS_steps) >= 0) config->steps = absl::GetFlag(FLAGS_steps);
   if (absl::GetFlag(FLAGS_crop_steps) >= 0) config->crop_steps = absl::GetFlag(FLAGS_crop_steps);
+  if (absl::GetFlag(FLAGS_crop_rounds) > 0) config->loss.crop_rounds = absl::GetFlag(FLAGS_crop_rounds);
   if (absl::GetFlag(FLAGS_batch) > 0) config->batch = absl::GetFlag(FLAGS_batch);
   if (absl::GetFlag(FLAGS_validation_pairs) >= 0) {
     config->validation_pairs = absl::GetFlag(FLAGS_validation_pairs);
@@ -226,6 +233,7 @@ int main(int argc, char** argv) {
                              {&FLAGS_labelled_self_weight, &config->loss.labelled_self},
                              {&FLAGS_facing_weight, &config->loss.facing},
                              {&FLAGS_crop_noise, &config->loss.crop_noise},
+                             {&FLAGS_crop_detected_share, &config->loss.crop_detected_share},
                              {&FLAGS_learning_rate, &config->learning_rate},
                              {&FLAGS_whole_learning_rate, &config->whole_learning_rate},
                              {&FLAGS_spike_factor, &config->spike_factor}}) {

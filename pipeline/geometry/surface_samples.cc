@@ -48,8 +48,7 @@ int StartCorner(const Vertices& V, const Faces& F, int64_t f) {
 
 }  // namespace
 
-std::vector<SurfacePoint> SampleSurface(const Vertices& V, const Faces& F, int64_t count,
-                                        uint64_t seed) {
+SurfaceOrder OrderSurface(const Vertices& V, const Faces& F) {
   const int64_t f = F.rows();
   struct FaceGeometry {
     double area, perimeter;
@@ -67,11 +66,11 @@ std::vector<SurfacePoint> SampleSurface(const Vertices& V, const Faces& F, int64
     total += g.area;
     centroid += g.area * g.centre;
   }
-  std::vector<SurfacePoint> out;
-  if (!(total > 0) || count <= 0) return out;
+  SurfaceOrder out;
+  if (!(total > 0)) return out;
   centroid /= total;
 
-  std::vector<int64_t> order;
+  std::vector<int64_t>& order = out.faces;
   std::vector<OrderKey> keys(static_cast<size_t>(f));
   for (int64_t i = 0; i < f; ++i) {
     const FaceGeometry& g = faces[static_cast<size_t>(i)];
@@ -92,12 +91,28 @@ std::vector<SurfacePoint> SampleSurface(const Vertices& V, const Faces& F, int64
   std::sort(order.begin(), order.end(), [&keys](int64_t x, int64_t y) {
     return keys[static_cast<size_t>(x)] < keys[static_cast<size_t>(y)];
   });
-  std::vector<double> cumulative(order.size());
+  out.cumulative.resize(order.size());
   double sum = 0;
   for (size_t i = 0; i < order.size(); ++i) {
     sum += faces[static_cast<size_t>(order[i])].area;
-    cumulative[i] = sum;
+    out.cumulative[i] = sum;
   }
+  return out;
+}
+
+std::vector<SurfacePoint> SampleSurface(const Vertices& V, const Faces& F, int64_t count,
+                                        uint64_t seed) {
+  return SampleSurface(V, F, OrderSurface(V, F), count, seed);
+}
+
+std::vector<SurfacePoint> SampleSurface(const Vertices& V, const Faces& F,
+                                        const SurfaceOrder& surface, int64_t count,
+                                        uint64_t seed) {
+  std::vector<SurfacePoint> out;
+  const std::vector<int64_t>& order = surface.faces;
+  if (order.empty() || count <= 0) return out;
+  const double sum = surface.cumulative.back();
+  const std::vector<double>& cumulative = surface.cumulative;
 
   std::mt19937_64 rng(seed);
   auto uniform = [&rng] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
@@ -133,8 +148,13 @@ Vertices SurfacePositions(const Vertices& V, const Faces& F,
 }
 
 Vertices SurfaceSamples(const Vertices& V, const Faces& F, int64_t count, int reading) {
+  return SurfaceSamples(V, F, OrderSurface(V, F), count, reading);
+}
+
+Vertices SurfaceSamples(const Vertices& V, const Faces& F, const SurfaceOrder& order,
+                        int64_t count, int reading) {
   const std::vector<SurfacePoint> points =
-      SampleSurface(V, F, count, /*seed=*/0x5eed + static_cast<uint64_t>(reading));
+      SampleSurface(V, F, order, count, /*seed=*/0x5eed + static_cast<uint64_t>(reading));
   return points.empty() ? V : SurfacePositions(V, F, points);
 }
 

@@ -22,6 +22,15 @@ struct SurfacePoint {
   float b1, b2;
 };
 
+/// The triangles of positive area of F (vertices V) in the order SampleSurface takes them,
+/// with their cumulative area (V's units squared): what every sampling of one pose of a
+/// mesh shares. Empty when no triangle has positive area.
+struct SurfaceOrder {
+  std::vector<int64_t> faces;
+  std::vector<double> cumulative;
+};
+SurfaceOrder OrderSurface(const Vertices& V, const Faces& F);
+
 /// `count` points on the triangles F of vertices V (a +Y-up frame, any unit), area-weighted
 /// and stratified: point i lies in the triangle holding the (i + u_i) / count quantile of
 /// the cumulative area, u_i drawn from `seed`. Triangles come in an order set by their
@@ -33,6 +42,9 @@ struct SurfacePoint {
 /// indices must be valid for V.
 std::vector<SurfacePoint> SampleSurface(const Vertices& V, const Faces& F, int64_t count,
                                         uint64_t seed);
+/// The same from `order` = OrderSurface(V, F), made once for several samplings.
+std::vector<SurfacePoint> SampleSurface(const Vertices& V, const Faces& F,
+                                        const SurfaceOrder& order, int64_t count, uint64_t seed);
 
 /// The positions (#points by 3, V's frame and units) of `points` on the triangles F of
 /// vertices V (any pose of the mesh they were sampled on).
@@ -44,6 +56,9 @@ Vertices SurfacePositions(const Vertices& V, const Faces& F,
 /// point cloud). Another `reading` (>= 0) takes another fixed seed: another set of
 /// points spread the same way (PoseTransferNetImpl::set_keypoint_readings).
 Vertices SurfaceSamples(const Vertices& V, const Faces& F, int64_t count, int reading = 0);
+/// The same from `order` = OrderSurface(V, F), made once for several samplings.
+Vertices SurfaceSamples(const Vertices& V, const Faces& F, const SurfaceOrder& order,
+                        int64_t count, int reading = 0);
 
 }  // namespace posetransfer::pipeline
 

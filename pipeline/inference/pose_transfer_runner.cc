@@ -201,18 +201,20 @@ NetworkInputs CanonicalInputs(const PoseTransferNet& net, const Mesh& mesh,
   NetworkInputs in;
   const Vertices canonical = ToCanonical(mesh.V, frame);
   in.points = PointsTensor(canonical);
+  const bool dense = net->options().keypoint_crops && net->keypoint_crop_rounds() > 0;
+  if (net->options().surface_samples == 0 && !dense) return in;
+  // Every sampling below takes the triangles in the same order, sorted once.
+  const SurfaceOrder order = OrderSurface(canonical, mesh.F);
   if (net->options().surface_samples > 0) {
     // The detector's readings, one after the other (PoseTransferNetImpl::Analyze).
     std::vector<at::Tensor> readings;
     for (int r = 0; r < net->keypoint_readings(); ++r) {
-      readings.push_back(
-          PointsTensor(SurfaceSamples(canonical, mesh.F, net->options().surface_samples, r)));
+      readings.push_back(PointsTensor(
+          SurfaceSamples(canonical, mesh.F, order, net->options().surface_samples, r)));
     }
     in.samples = at::cat(readings, 1);
   }
-  if (net->options().keypoint_crops && net->keypoint_crop_rounds() > 0) {
-    in.dense = PointsTensor(SurfaceSamples(canonical, mesh.F, kCropSamples));
-  }
+  if (dense) in.dense = PointsTensor(SurfaceSamples(canonical, mesh.F, order, kCropSamples));
   return in;
 }
 

@@ -343,6 +343,24 @@ class PoseTransferNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(PoseTransferNet);
 
+/// Puts `net` in eval mode (its readings as a runner makes them) for the guard's lifetime
+/// and restores the mode it found, also on early returns.
+class EvalModeGuard {
+ public:
+  explicit EvalModeGuard(PoseTransferNet& net) : net_(net), was_training_(net->is_training()) {
+    net_->eval();
+  }
+  ~EvalModeGuard() {
+    if (was_training_) net_->train();
+  }
+  EvalModeGuard(const EvalModeGuard&) = delete;
+  EvalModeGuard& operator=(const EvalModeGuard&) = delete;
+
+ private:
+  PoseTransferNet& net_;
+  const bool was_training_;
+};
+
 /// The mirror partner of each joint of `tree` (its name with "left" and "right" swapped;
 /// itself when its name has neither), or empty when some partner is missing.
 std::vector<int64_t> MirrorJoints(const KinematicTree& tree);

@@ -2,6 +2,7 @@
 
 #include <ATen/ATen.h>
 
+#include "pipeline/model/joint_placement.h"
 #include "pipeline/model/transfer.h"
 
 namespace posetransfer::pipeline {
@@ -76,10 +77,26 @@ StepLosses ComputeCropLosses(PoseTransferNet& net, const TrainingBatch& batch,
     const at::Tensor& label = batch.keypoints[r];
     const at::Tensor facing = JitteredFacing(FacingFromJoints(net->tree(), label), batch, r, weights);
     const at::Tensor spread = at::rand({label.size(0), label.size(1), 1}, label.options());
-    const at::Tensor centres = label + at::randn_like(label) * spread * weights.crop_noise;
-    l.crop_keypoint = l.crop_keypoint +
-                      KeypointError(net->CropRefinedKeypoints(batch.dense[r], centres, facing),
-                                    batch, r);
+    at::Tensor centres = label + at::randn_like(label) * spread * weights.crop_noise;
+    if (weights.crop_detected_share > 0) {
+      // Only the meshes drawn are read, as a runner reads them (outside training: the
+      // keypoint subsets).
+      const at::Tensor rows =
+          at::nonzero(at::rand({label.size(0)}, label.options()) < weights.crop_detected_share)
+              .flatten();
+      if (rows.numel() > 0) {
+        at::NoGradGuard no_grad;
+        const EvalModeGuard eval_mode(net);
+        MeshAnalysis m = net->Analyze(batch.points[r].index_select(0, rows),
+                                      facing.index_select(0, rows), /*encode_points=*/false);
+        PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
+        centres = centres.index_copy(0, rows, m.keypoints);
+      }
+    }
+    for (int round = 0; round < weights.crop_rounds; ++round) {
+      centres = net->CropRefinedKeypoints(batch.dense[r], centres.detach(), facing);
+      l.crop_keypoint = l.crop_keypoint + KeypointError(centres, batch, r) / weights.crop_rounds;
+    }
   }
   l.keypoint = l.coarse_keypoint = l.skin = l.cycle = l.self = l.labelled_self = l.edge =
       l.facing = l.facing_check = at::zeros_like(l.crop_keypoint);

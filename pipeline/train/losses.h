@@ -36,6 +36,14 @@ struct LossWeights {
   /// Gaussian noise whose standard deviation per axis is drawn per crop from
   /// [0, crop_noise] (canonical units; 0.03 is about 5 cm on a standing humanoid).
   double crop_noise = 0.03;
+  /// Share of the crop phase's meshes whose crops are centred on the detector's own
+  /// reading instead (Analyze with the jittered labelled facing, then
+  /// PlaceJointsFromWeights, as a runner reads a mesh; without gradient): the refiner
+  /// learns the errors it will see. 0 (the presets) centres every crop on label + noise.
+  double crop_detected_share = 0.0;
+  /// Rounds of the refiner per crop in the crop phase, each from the last one's keypoints
+  /// (detached) as a runner's rounds are; the loss is their mean. 1 in the presets.
+  int crop_rounds = 1;
 };
 
 struct StepLosses {
@@ -76,9 +84,11 @@ StepLosses ComputeLabelLosses(PoseTransferNet& net, const TrainingBatch& batch,
 /// The crop phase: `crop_keypoint`, the mean squared error of the crop refiner's keypoints
 /// (PoseTransferNetImpl::CropRefinedKeypoints on TrainingBatch::dense, which must be
 /// defined) from the labels, each crop centred on its label plus noise
-/// (LossWeights::crop_noise; at::randn, so at::manual_seed makes it repeatable), the meshes
-/// turned by their jittered labelled facing; `total` = `crop_keypoint`, the other terms
-/// zero. The networks before the keypoints run no further.
+/// (LossWeights::crop_noise; at::randn, so at::manual_seed makes it repeatable) or, for a
+/// LossWeights::crop_detected_share of the meshes, on the detector's placed keypoints, the
+/// meshes turned by their jittered labelled facing; LossWeights::crop_rounds rounds, their
+/// errors averaged; `total` = `crop_keypoint`, the other terms zero. Only the crop refiner
+/// gets gradients.
 StepLosses ComputeCropLosses(PoseTransferNet& net, const TrainingBatch& batch,
                              const LossWeights& weights);
 

@@ -99,24 +99,6 @@ void ReadLossCurves(const std::string& csv_path, std::vector<double>& steps,
   }
 }
 
-// Puts `net` in eval mode for its lifetime and restores the mode it found, also on the
-// early returns of a failed read.
-class EvalModeGuard {
- public:
-  explicit EvalModeGuard(PoseTransferNet& net) : net_(net), was_training_(net->is_training()) {
-    net_->eval();
-  }
-  ~EvalModeGuard() {
-    if (was_training_) net_->train();
-  }
-  EvalModeGuard(const EvalModeGuard&) = delete;
-  EvalModeGuard& operator=(const EvalModeGuard&) = delete;
-
- private:
-  PoseTransferNet& net_;
-  const bool was_training_;
-};
-
 }  // namespace
 
 absl::Status TrainConfig::Validate() const {
@@ -147,6 +129,13 @@ absl::Status TrainConfig::Validate() const {
   }
   if (!(loss.crop_noise >= 0 && loss.crop_noise <= 0.5)) {
     return absl::InvalidArgumentError("crop_noise must be in [0, 0.5] (canonical units)");
+  }
+  if (!(loss.crop_detected_share >= 0 && loss.crop_detected_share <= 1)) {
+    return absl::InvalidArgumentError("crop_detected_share must be in [0, 1]");
+  }
+  if (loss.crop_rounds < 1 || loss.crop_rounds > kMaxKeypointCropRounds) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("crop_rounds must be 1 to ", kMaxKeypointCropRounds));
   }
   PT_RETURN_IF_ERROR(net.Validate());
   if (!(augment.surface_fraction >= 0 && augment.surface_fraction <= 1)) {
@@ -247,6 +236,8 @@ std::string TrainConfig::ToJson() const {
   if (crop_steps > 0) {
     j["crop_steps"] = crop_steps;
     j["loss"]["crop_noise"] = loss.crop_noise;
+    j["loss"]["crop_detected_share"] = loss.crop_detected_share;
+    j["loss"]["crop_rounds"] = loss.crop_rounds;
   }
   if (net.keypoint_refinement) j["network"]["keypoint_refinement"] = true;
   if (net.keypoint_crops) j["network"]["keypoint_crops"] = true;
@@ -348,6 +339,8 @@ std::string TrainCommand(const TrainConfig& config) {
   add("facing_check", config.net.facing_check, preset->net.facing_check);
   add("keypoint_crops", config.net.keypoint_crops, preset->net.keypoint_crops);
   add("crop_noise", config.loss.crop_noise, preset->loss.crop_noise);
+  add("crop_detected_share", config.loss.crop_detected_share, preset->loss.crop_detected_share);
+  add("crop_rounds", config.loss.crop_rounds, preset->loss.crop_rounds);
   if (!config.init_from.empty()) absl::StrAppend(&command, " --init_from ", config.init_from);
   if (config.freeze_detector) absl::StrAppend(&command, " --freeze_detector");
   if (!config.extra_data.empty()) {

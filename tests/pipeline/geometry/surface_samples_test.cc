@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <numeric>
 #include <random>
+#include <utility>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -92,6 +93,26 @@ Mesh RealCharacter() {
 // Largest distance between the i-th rows of a and b.
 float LargestRowDistance(const Vertices& a, const Vertices& b) {
   return (a - b).rowwise().norm().maxCoeff();
+}
+
+// One OrderSurface serves every sampling of a mesh: the same points as each sampling on
+// its own, for any count and reading.
+TEST(SurfaceSamples, ASharedOrderGivesTheSamePoints) {
+  const Mesh mesh = RealCharacter();
+  const SurfaceOrder order = OrderSurface(mesh.V, mesh.F);
+  ASSERT_EQ(order.faces.size(), order.cumulative.size());
+  ASSERT_GT(order.faces.size(), 1000u);
+  EXPECT_TRUE(std::is_sorted(order.cumulative.begin(), order.cumulative.end()));
+  for (const auto [count, reading] : {std::pair{1024, 0}, {1024, 1}, {4096, 0}}) {
+    const Vertices alone = SurfaceSamples(mesh.V, mesh.F, count, reading);
+    const Vertices shared = SurfaceSamples(mesh.V, mesh.F, order, count, reading);
+    ASSERT_EQ(alone.rows(), count);
+    EXPECT_TRUE(alone == shared) << count << " " << reading;
+  }
+  Mesh cloud = TwoTriangles();
+  cloud.F.resize(0, 3);
+  EXPECT_TRUE(OrderSurface(cloud.V, cloud.F).faces.empty());
+  EXPECT_TRUE(SurfaceSamples(cloud.V, cloud.F, OrderSurface(cloud.V, cloud.F), 10).isApprox(cloud.V));
 }
 
 // What Edgebreaker coding does to a mesh: vertices renumbered, faces reordered and each

@@ -13,6 +13,7 @@
 #include <torch/optim/adam.h>
 
 #include "pipeline/geometry/canonical_frame.h"
+#include "pipeline/model/joint_placement.h"
 #include "pipeline/model/pose_transfer_net.h"
 #include "pipeline/skeleton/standard_trees.h"
 #include "pipeline/train/losses.h"
@@ -180,6 +181,61 @@ TEST(Losses, CropPhaseTrainsTheCropRefinerAlone) {
       EXPECT_FALSE(has_gradient) << p.key();
     }
   }
+}
+
+// With crop_detected_share 1 the crops are centred on the detector's placed keypoints, read
+// as a runner reads them (eval mode, which the net leaves as it found it), so an untrained
+// refiner's loss is the detector's own error, whatever the noise; with crop_rounds 2 each
+// round starts from the last, and the identity's mean over the rounds is the same.
+TEST(Losses, CropPhaseCanCentreTheCropsOnTheDetectorsKeypoints) {
+  const TrainingSet set = TwoIdentities();
+  AugmentOptions augment;
+  augment.dense_samples = 1024;
+  std::mt19937_64 rng(9);
+  const TrainingBatch batch = SampleBatch(set, 2, 256, augment, rng);
+  PoseTransferNet net = CropNet(4);
+  net->train();
+  double detector_error = 0;
+  {
+    at::NoGradGuard no_grad;
+    net->eval();
+    for (int r = 0; r < 4; ++r) {
+      MeshAnalysis m = net->Analyze(batch.points[r],
+                                    FacingFromJoints(net->tree(), batch.keypoints[r]), false);
+      PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
+      detector_error += (m.keypoints - batch.keypoints[r]).square().sum(-1).mean().item<double>() / 4;
+    }
+    net->train();
+  }
+  LossWeights weights;
+  weights.facing_jitter = 0;
+  weights.crop_detected_share = 1;
+  for (int rounds : {1, 2}) {
+    weights.crop_rounds = rounds;
+    for (double noise : {0.0, 0.05}) {
+      weights.crop_noise = noise;
+      const StepLosses l = ComputeCropLosses(net, batch, weights);
+      EXPECT_NEAR(l.crop_keypoint.item<double>(), detector_error, 1e-6 * detector_error)
+          << rounds << " " << noise;
+      EXPECT_TRUE(net->is_training());
+    }
+  }
+  // A trained refiner's second round reads the first's keypoints: the two rounds' mean
+  // differs from one round.
+  torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(1e-2));
+  for (int step = 0; step < 20; ++step) {
+    adam.zero_grad();
+    ComputeCropLosses(net, batch, weights).total.backward();
+    adam.step();
+  }
+  at::manual_seed(3);
+  weights.crop_rounds = 1;
+  const double one = ComputeCropLosses(net, batch, weights).crop_keypoint.item<double>();
+  at::manual_seed(3);
+  weights.crop_rounds = 2;
+  const double two = ComputeCropLosses(net, batch, weights).crop_keypoint.item<double>();
+  EXPECT_LT(one, detector_error);
+  EXPECT_GT(std::abs(two - one), 1e-4 * one);
 }
 
 }  // namespace
