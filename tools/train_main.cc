@@ -188,7 +188,7 @@ int main(int argc, char** argv) {
   }
   if (absl::GetFlag(FLAGS_steps) >= 0) config->steps = absl::GetFlag(FLAGS_steps);
   if (absl::GetFlag(FLAGS_crop_steps) >= 0) config->crop_steps = absl::GetFlag(FLAGS_crop_steps);
-  if (absl::GetFlag(FLAGS_crop_rounds) > 0) config->loss.crop_rounds = absl::GetFlag(FLAGS_crop_rounds);
+  if (absl::GetFlag(FLAGS_crop_rounds) >= 0) config->loss.crop_rounds = absl::GetFlag(FLAGS_crop_rounds);
   if (absl::GetFlag(FLAGS_batch) > 0) config->batch = absl::GetFlag(FLAGS_batch);
   if (absl::GetFlag(FLAGS_validation_pairs) >= 0) {
     config->validation_pairs = absl::GetFlag(FLAGS_validation_pairs);

@@ -10,6 +10,7 @@
 #include <random>
 #include <set>
 #include <string>
+#include <utility>
 
 #include <ATen/ATen.h>
 #include <gmock/gmock.h>
@@ -1646,6 +1647,16 @@ TEST(Trainer, CropPhaseTrainsOnlyTheCropRefiner) {
   EXPECT_THAT(config.Validate(), StatusIs(absl::StatusCode::kInvalidArgument,
                                           ::testing::HasSubstr("freeze_detector")));
   config.freeze_detector = false;
+  for (const auto [share, rounds] : {std::pair{-0.1, 1}, {1.5, 1}, {0.5, 0}, {0.5, 5}}) {
+    config.loss.crop_detected_share = share;
+    config.loss.crop_rounds = rounds;
+    EXPECT_THAT(config.Validate(), StatusIs(absl::StatusCode::kInvalidArgument,
+                                            ::testing::HasSubstr(share == 0.5 ? "crop_rounds"
+                                                                              : "crop_detected_share")))
+        << share << " " << rounds;
+  }
+  config.loss.crop_detected_share = 0;
+  config.loss.crop_rounds = 1;
   PT_ASSERT_OK_AND_ASSIGN(const PublishedModel tuned, Train(config, [](const std::string&) {}));
   PT_ASSERT_OK_AND_ASSIGN(const LoadedModel before, LoadModelVersion(start.directory));
   PT_ASSERT_OK_AND_ASSIGN(LoadedModel after, LoadModelVersion(tuned.directory));
