@@ -154,14 +154,19 @@ TEST(SampleBatch, DenseSamplesShareTheMeshesFrame) {
   for (int r = 0; r < 4; ++r) EXPECT_FALSE(plain.dense[r].defined());
 }
 
-// The crop phase's loss reads only the crop refiner: its gradients reach the crop modules
-// and no other; an untrained refiner's loss is the noise's (3 x the mean variance).
-TEST(Losses, CropPhaseTrainsTheCropRefinerAlone) {
-  const TrainingSet set = TwoIdentities();
+// A crop phase's batch: two quadruples of TwoIdentities, 256 points and 1,024 dense
+// samples per mesh.
+TrainingBatch CropPhaseBatch() {
   AugmentOptions augment;
   augment.dense_samples = 1024;
   std::mt19937_64 rng(9);
-  const TrainingBatch batch = SampleBatch(set, 2, 256, augment, rng);
+  return SampleBatch(TwoIdentities(), 2, 256, augment, rng);
+}
+
+// The crop phase's loss reads only the crop refiner: its gradients reach the crop modules
+// and no other; an untrained refiner's loss is the noise's (3 x the mean variance).
+TEST(Losses, CropPhaseTrainsTheCropRefinerAlone) {
+  const TrainingBatch batch = CropPhaseBatch();
   PoseTransferNet net = CropNet(4);
   LossWeights weights;
   weights.crop_noise = 0.03;
@@ -188,11 +193,7 @@ TEST(Losses, CropPhaseTrainsTheCropRefinerAlone) {
 // refiner's loss is the detector's own error, whatever the noise; with crop_rounds 2 each
 // round starts from the last, and the identity's mean over the rounds is the same.
 TEST(Losses, CropPhaseCanCentreTheCropsOnTheDetectorsKeypoints) {
-  const TrainingSet set = TwoIdentities();
-  AugmentOptions augment;
-  augment.dense_samples = 1024;
-  std::mt19937_64 rng(9);
-  const TrainingBatch batch = SampleBatch(set, 2, 256, augment, rng);
+  const TrainingBatch batch = CropPhaseBatch();
   PoseTransferNet net = CropNet(4);
   net->train();
   double detector_error = 0;
