@@ -199,14 +199,13 @@ TEST(Losses, CropPhaseCanCentreTheCropsOnTheDetectorsKeypoints) {
   double detector_error = 0;
   {
     at::NoGradGuard no_grad;
-    net->eval();
+    const EvalModeGuard eval_mode(net);
     for (int r = 0; r < 4; ++r) {
       MeshAnalysis m = net->Analyze(batch.points[r],
                                     FacingFromJoints(net->tree(), batch.keypoints[r]), false);
       PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
       detector_error += (m.keypoints - batch.keypoints[r]).square().sum(-1).mean().item<double>() / 4;
     }
-    net->train();
   }
   LossWeights weights;
   weights.facing_jitter = 0;
