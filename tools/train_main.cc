@@ -74,6 +74,11 @@ ABSL_FLAG(double, crop_detected_share, -1,
 ABSL_FLAG(int, crop_rounds, -1,
           "Rounds of the crop refiner per crop in the crop phase, each from the last one's "
           "keypoints, as a runner's rounds (the preset's: 1).");
+ABSL_FLAG(bool, runner_keypoints, false,
+          "In the label and whole-model phases, the skinning, twist and refinement networks "
+          "read each mesh's keypoints as a runner reads them (joint placement and the crop "
+          "refiner's rounds after the detector; the detector's gradients pass straight "
+          "through). Needs --label_steps or --steps.");
 ABSL_FLAG(int, facing_check, -1,
           "1 = a front/back check of the facing estimate (a head on the detector's feature "
           "that turns a mesh round when it rejects its facing), 0 = none (-1 = the preset's).");
@@ -202,6 +207,7 @@ int main(int argc, char** argv) {
     config->augment.surface_fraction = absl::GetFlag(FLAGS_surface_fraction);
   }
   if (absl::GetFlag(FLAGS_freeze_detector)) config->freeze_detector = true;
+  if (absl::GetFlag(FLAGS_runner_keypoints)) config->loss.runner_keypoints = true;
   if (absl::GetFlag(FLAGS_keypoint_refinement) >= 0) {
     config->net.keypoint_refinement = absl::GetFlag(FLAGS_keypoint_refinement) > 0;
   }

@@ -39,6 +39,21 @@ at::Tensor KeypointError(const at::Tensor& keypoints, const TrainingBatch& batch
   return (keypoints - batch.keypoints[r]).square().sum(-1).mean() / 4;
 }
 
+// Keypoints (B, K, 3) of canonical `points` (B, N, 3) turned by `facing` (B, 2) as a
+// runner reads them, without gradient: the detector in eval mode (the keypoint subsets),
+// joint placement, then `crop_rounds` rounds of the crop refiner on `dense` (B, D, 3).
+at::Tensor RunnerKeypoints(PoseTransferNet& net, const at::Tensor& points,
+                           const at::Tensor& facing, const at::Tensor& dense, int crop_rounds) {
+  at::NoGradGuard no_grad;
+  const EvalModeGuard eval_mode(net);
+  MeshAnalysis m = net->Analyze(points, facing, /*encode_points=*/false);
+  PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
+  for (int round = 0; round < crop_rounds; ++round) {
+    m.keypoints = net->CropRefinedKeypoints(dense, m.keypoints, facing);
+  }
+  return m.keypoints;
+}
+
 }  // namespace
 
 at::Tensor GmmPseudoLabels(const KinematicTree& tree, const at::Tensor& points,
@@ -85,12 +100,10 @@ StepLosses ComputeCropLosses(PoseTransferNet& net, const TrainingBatch& batch,
           at::nonzero(at::rand({label.size(0)}, label.options()) < weights.crop_detected_share)
               .flatten();
       if (rows.numel() > 0) {
-        at::NoGradGuard no_grad;
-        const EvalModeGuard eval_mode(net);
-        MeshAnalysis m = net->Analyze(batch.points[r].index_select(0, rows),
-                                      facing.index_select(0, rows), /*encode_points=*/false);
-        PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
-        centres = centres.index_copy(0, rows, m.keypoints);
+        centres = centres.index_copy(
+            0, rows,
+            RunnerKeypoints(net, batch.points[r].index_select(0, rows),
+                            facing.index_select(0, rows), at::Tensor(), /*crop_rounds=*/0));
       }
     }
     for (int round = 0; round < weights.crop_rounds; ++round) {
@@ -109,7 +122,8 @@ namespace {
 // Analyses the 4 meshes of each quadruple, aligned by their jittered labelled facing,
 // skins the sources A (role 0) and D (role 3) into `skin_a`, `skin_d` (B, P, K), and sets
 // l.facing, l.keypoint, l.facing_check (means over the roles) and l.skin; the other terms
-// are zero.
+// are zero. With LossWeights::runner_keypoints the analyses then hold the runner's keypoints
+// (and twists read from them), the keypoint terms the detector's.
 void AnalyzeLabelled(PoseTransferNet& net, const TrainingBatch& batch, const LossWeights& weights,
                      MeshAnalysis (&analysis)[4], at::Tensor& skin_a, at::Tensor& skin_d,
                      StepLosses& l) {
@@ -130,6 +144,16 @@ void AnalyzeLabelled(PoseTransferNet& net, const TrainingBatch& batch, const Los
     l.keypoint = l.keypoint + error(analysis[r].keypoints, r);
     if (analysis[r].coarse_keypoints.defined()) {
       l.coarse_keypoint = l.coarse_keypoint + error(analysis[r].coarse_keypoints, r);
+    }
+    if (weights.runner_keypoints) {
+      // The runner's values with the detector's gradients; the twist read again from them.
+      const bool crops = net->options().keypoint_crops && batch.dense[r].defined();
+      MeshAnalysis& m = analysis[r];
+      const at::Tensor read =
+          RunnerKeypoints(net, batch.points[r], jittered, batch.dense[r],
+                          crops ? net->keypoint_crop_rounds() : 0);
+      m.keypoints = m.keypoints + (read - m.keypoints).detach();
+      m.twist = net->Twist(m.twist_global, m.keypoints);
     }
     if (analysis[r].facing_check.defined()) {
       // Turned by its facing, the mesh faces +Z; turned by that plus pi, -Z.

@@ -44,6 +44,13 @@ struct LossWeights {
   /// Rounds of the refiner per crop in the crop phase, each from the last one's keypoints
   /// (detached) as a runner's rounds are; the loss is their mean. 1 in the presets.
   int crop_rounds = 1;
+  /// In the label and whole-model phases the skinning, twist and refinement networks read
+  /// each mesh's keypoints as a runner reads them (eval mode, so the keypoint subsets;
+  /// joint placement; the crop refiner's rounds where the net has one and the batch dense
+  /// samples), not the detector's raw output in training mode. The values are the
+  /// runner's and the gradients the detector's (straight through); the keypoint term
+  /// still reads the detector's own output. Off in the presets.
+  bool runner_keypoints = false;
 };
 
 struct StepLosses {

@@ -137,6 +137,11 @@ absl::Status TrainConfig::Validate() const {
     return absl::InvalidArgumentError(
         absl::StrCat("crop_rounds must be 1 to ", kMaxKeypointCropRounds));
   }
+  if (loss.runner_keypoints && label_steps + steps == 0) {
+    return absl::InvalidArgumentError(
+        "runner_keypoints changes only the label and whole-model phases: give label_steps or "
+        "steps");
+  }
   PT_RETURN_IF_ERROR(net.Validate());
   if (!(augment.surface_fraction >= 0 && augment.surface_fraction <= 1)) {
     return absl::InvalidArgumentError("surface_fraction must be in [0, 1]");
@@ -233,6 +238,7 @@ std::string TrainConfig::ToJson() const {
   if (augment.extra_share >= 0) j["augment"]["extra_share"] = augment.extra_share;
   if (loss.labelled_self > 0) j["loss"]["labelled_self"] = loss.labelled_self;
   if (freeze_detector) j["freeze_detector"] = true;
+  if (loss.runner_keypoints) j["loss"]["runner_keypoints"] = true;
   if (crop_steps > 0) {
     j["crop_steps"] = crop_steps;
     j["loss"]["crop_noise"] = loss.crop_noise;
@@ -343,6 +349,7 @@ std::string TrainCommand(const TrainConfig& config) {
   add("crop_rounds", config.loss.crop_rounds, preset->loss.crop_rounds);
   if (!config.init_from.empty()) absl::StrAppend(&command, " --init_from ", config.init_from);
   if (config.freeze_detector) absl::StrAppend(&command, " --freeze_detector");
+  if (config.loss.runner_keypoints) absl::StrAppend(&command, " --runner_keypoints");
   if (!config.extra_data.empty()) {
     absl::StrAppend(&command, " --extra_data ", absl::StrJoin(config.extra_data, ","));
   }
@@ -578,7 +585,11 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   const int64_t crop_from = whole_model_from + config.steps;
   const int64_t total_steps = crop_from + config.crop_steps;
   AugmentOptions augment = config.augment;
-  if (config.crop_steps > 0) augment.dense_samples = kCropSamples;
+  // The crop refiner reads dense samples: in its phase, and where the other phases read
+  // keypoints as a runner does.
+  if (config.crop_steps > 0 || (config.loss.runner_keypoints && config.net.keypoint_crops)) {
+    augment.dense_samples = kCropSamples;
+  }
   std::uniform_int_distribution<int> point_count(config.min_points > 0 ? config.min_points : config.points,
                                                  config.points);
   int64_t skipped = 0;  // updates skipped since the last log row

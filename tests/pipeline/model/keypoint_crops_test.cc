@@ -15,6 +15,7 @@
 #include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/model/joint_placement.h"
 #include "pipeline/model/pose_transfer_net.h"
+#include "pipeline/model/transfer.h"
 #include "pipeline/skeleton/standard_trees.h"
 #include "pipeline/train/losses.h"
 #include "pipeline/train/training_set.h"
@@ -236,6 +237,79 @@ TEST(Losses, CropPhaseCanCentreTheCropsOnTheDetectorsKeypoints) {
   const double two = ComputeCropLosses(net, batch, weights).crop_keypoint.item<double>();
   EXPECT_LT(one, detector_error);
   EXPECT_GT(std::abs(two - one), 1e-4 * one);
+}
+
+// With runner_keypoints the label and whole-model phases' transfers read each mesh's
+// keypoints as a runner reads them (the detector in eval mode, joint placement, the crop
+// refiner's rounds) and the twists read from those, while the keypoint term stays the
+// detector's own; the detector keeps its gradient from the transfers, the crop refiner
+// gets none.
+TEST(Losses, RunnerKeypointsFeedTheTransfers) {
+  const TrainingBatch batch = CropPhaseBatch();
+  PoseTransferNet net = CropNet(5);
+  {
+    // A refiner that moves the keypoints (its last layer starts at zero).
+    at::NoGradGuard no_grad;
+    for (auto& p : net->named_parameters()) {
+      if (absl::StartsWith(p.key(), "keypoint_crop_head.4")) p.value().normal_(0, 0.05);
+    }
+  }
+  net->train();
+  LossWeights weights;
+  weights.facing_jitter = 0;
+  const StepLosses plain = ComputeLosses(net, batch, weights);
+  weights.runner_keypoints = true;
+  const StepLosses runner = ComputeLosses(net, batch, weights);
+  EXPECT_TRUE(net->is_training());
+  EXPECT_FLOAT_EQ(runner.keypoint.item<float>(), plain.keypoint.item<float>());
+  EXPECT_GT(std::abs(runner.self.item<double>() - plain.self.item<double>()),
+            1e-3 * plain.self.item<double>());
+
+  // The self term (A into B's pose) from readings made here.
+  auto read = [&](int role, bool source) {
+    const at::Tensor facing = FacingFromJoints(net->tree(), batch.keypoints[role]);
+    at::Tensor keypoints;
+    {
+      at::NoGradGuard no_grad;
+      const EvalModeGuard eval_mode(net);
+      MeshAnalysis m = net->Analyze(batch.points[role], facing, false);
+      PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
+      for (int round = 0; round < net->keypoint_crop_rounds(); ++round) {
+        m.keypoints = net->CropRefinedKeypoints(batch.dense[role], m.keypoints, facing);
+      }
+      keypoints = m.keypoints;
+    }
+    MeshAnalysis m = net->Analyze(batch.points[role], facing, source);
+    m.keypoints = keypoints;
+    m.twist = net->Twist(m.twist_global, keypoints);
+    return m;
+  };
+  ASSERT_GT(net->keypoint_crop_rounds(), 0);
+  const TransferResult self = TransferPose(net, read(0, true), read(1, false), at::Tensor());
+  const double expected =
+      (CenteredSquaredError(self.refined * batch.scale[0] + batch.center[0], batch.world[1]) /
+       batch.scale[1].square().view({-1}))
+          .mean()
+          .item<double>();
+  EXPECT_NEAR(runner.self.item<double>(), expected, 1e-5 * expected);
+
+  // Only the self term: its gradient reaches the detector straight through the runner's
+  // values, and nothing reaches the crop refiner, which ran without gradient.
+  weights.keypoint = weights.skin = weights.cycle = weights.edge = weights.facing =
+      weights.facing_check = 0;
+  net->zero_grad();
+  ComputeLosses(net, batch, weights).total.backward();
+  bool detector_gradient = false;
+  for (const auto& p : net->named_parameters()) {
+    const bool has_gradient =
+        p.value().grad().defined() && p.value().grad().abs().sum().item<double>() > 0;
+    if (absl::StartsWith(p.key(), "keypoint_crop_")) {
+      EXPECT_FALSE(has_gradient) << p.key();
+    } else if (absl::StartsWith(p.key(), "keypoint_")) {
+      detector_gradient = detector_gradient || has_gradient;
+    }
+  }
+  EXPECT_TRUE(detector_gradient);
 }
 
 }  // namespace

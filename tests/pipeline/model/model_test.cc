@@ -1647,7 +1647,7 @@ TEST(Trainer, CropPhaseTrainsOnlyTheCropRefiner) {
   EXPECT_THAT(config.Validate(), StatusIs(absl::StatusCode::kInvalidArgument,
                                           ::testing::HasSubstr("freeze_detector")));
   config.freeze_detector = false;
-  for (const auto [share, rounds] : {std::pair{-0.1, 1}, {1.5, 1}, {0.5, 0}, {0.5, 5}}) {
+  for (const auto& [share, rounds] : {std::pair{-0.1, 1}, {1.5, 1}, {0.5, 0}, {0.5, 5}}) {
     config.loss.crop_detected_share = share;
     config.loss.crop_rounds = rounds;
     EXPECT_THAT(config.Validate(), StatusIs(absl::StatusCode::kInvalidArgument,
@@ -1709,6 +1709,20 @@ TEST(Trainer, CropPhaseTrainsOnlyTheCropRefiner) {
   EXPECT_GT((with - without).cwiseAbs().maxCoeff(), 1e-6);
   EXPECT_THAT(PoseTransferRunner::Load(tuned.directory, {.keypoint_crop_rounds = 5}).status(),
               StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("keypoint_crop_rounds")));
+  // Whole-model steps on the runner's keypoints from the refined version: refused in a run
+  // of crop steps alone, published with the option in the manifest otherwise.
+  config.init_from = tuned.directory;
+  config.work_dir = root + "/work_runner";
+  config.loss.runner_keypoints = true;
+  EXPECT_THAT(config.Validate(), StatusIs(absl::StatusCode::kInvalidArgument,
+                                          ::testing::HasSubstr("runner_keypoints")));
+  config.crop_steps = 0;
+  config.steps = 2;
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel runner_read,
+                          Train(config, [](const std::string&) {}));
+  PT_ASSERT_OK_AND_ASSIGN(const LoadedModel read, LoadModelVersion(runner_read.directory));
+  EXPECT_THAT(read.manifest_json, ::testing::HasSubstr("--runner_keypoints"));
+  EXPECT_THAT(read.manifest_json, ::testing::HasSubstr("\"runner_keypoints\": true"));
   std::filesystem::remove_all(root);
 }
 
