@@ -147,11 +147,11 @@ void AnalyzeLabelled(PoseTransferNet& net, const TrainingBatch& batch, const Los
     }
     if (weights.runner_keypoints) {
       // The runner's values with the detector's gradients; the twist read again from them.
-      const bool crops = net->options().keypoint_crops && batch.dense[r].defined();
+      const int rounds = net->options().keypoint_crops ? net->keypoint_crop_rounds() : 0;
+      TORCH_CHECK(rounds == 0 || batch.dense[r].defined(),
+                  "runner_keypoints with a crop refiner needs the batch's dense samples");
       MeshAnalysis& m = analysis[r];
-      const at::Tensor read =
-          RunnerKeypoints(net, batch.points[r], jittered, batch.dense[r],
-                          crops ? net->keypoint_crop_rounds() : 0);
+      const at::Tensor read = RunnerKeypoints(net, batch.points[r], jittered, batch.dense[r], rounds);
       m.keypoints = m.keypoints + (read - m.keypoints).detach();
       m.twist = net->Twist(m.twist_global, m.keypoints);
     }

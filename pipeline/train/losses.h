@@ -46,7 +46,7 @@ struct LossWeights {
   int crop_rounds = 1;
   /// In the label and whole-model phases the skinning, twist and refinement networks read
   /// each mesh's keypoints as a runner reads them (eval mode, so the keypoint subsets;
-  /// joint placement; the crop refiner's rounds where the net has one and the batch dense
+  /// joint placement; the crop refiner's rounds where the net has one, on the batch's dense
   /// samples), not the detector's raw output in training mode. The values are the
   /// runner's and the gradients the detector's (straight through); the keypoint term
   /// still reads the detector's own output. Off in the presets.
