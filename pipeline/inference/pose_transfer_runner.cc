@@ -144,13 +144,8 @@ MeshAnalysis AnalyzeInputs(PoseTransferNet& net, const NetworkInputs& in,
                            const at::Tensor& facing, bool source, const at::Tensor& given) {
   MeshAnalysis m = net->Analyze(in.points, facing, source, in.samples, given);
   if (given.defined()) return m;
-  PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
-  if (in.dense.defined()) {
-    for (int round = 0; round < net->keypoint_crop_rounds(); ++round) {
-      m.keypoints = net->CropRefinedKeypoints(in.dense, m.keypoints, m.facing);
-    }
-    m.twist = net->Twist(m.twist_global, m.keypoints);
-  }
+  PlaceAndRefineKeypoints(*net, m, in.dense);
+  if (in.dense.defined()) m.twist = net->Twist(m.twist_global, m.keypoints);
   return m;
 }
 

@@ -58,4 +58,13 @@ void PlaceJointsFromWeights(PoseTransferNetImpl& net, MeshAnalysis& analysis, in
   analysis.keypoints = subset.keypoints;
 }
 
+void PlaceAndRefineKeypoints(PoseTransferNetImpl& net, MeshAnalysis& analysis,
+                             const at::Tensor& dense) {
+  PlaceJointsFromWeights(net, analysis, net.joint_placement_rounds());
+  if (!dense.defined() || !net.options().keypoint_crops) return;
+  for (int round = 0; round < net.keypoint_crop_rounds(); ++round) {
+    analysis.keypoints = net.CropRefinedKeypoints(dense, analysis.keypoints, analysis.facing);
+  }
+}
+
 }  // namespace posetransfer::pipeline

@@ -41,6 +41,14 @@ at::Tensor WeightBoundaryCentroids(const KinematicTree& tree, const at::Tensor& 
 /// on a target's analysis too (PooledSubset encodes what Skin reads). The canonical frame.
 void PlaceJointsFromWeights(PoseTransferNetImpl& net, MeshAnalysis& analysis, int rounds);
 
+/// What follows detection in a runner: PlaceJointsFromWeights with the net's
+/// joint_placement_rounds(), then, where `dense` (B, D, 3: the mesh's dense surface samples,
+/// canonical frame) is defined and the net has a crop refiner, its keypoint_crop_rounds()
+/// rounds (CropRefinedKeypoints, read in the frame of analysis.facing). Only
+/// analysis.keypoints change.
+void PlaceAndRefineKeypoints(PoseTransferNetImpl& net, MeshAnalysis& analysis,
+                             const at::Tensor& dense);
+
 }  // namespace posetransfer::pipeline
 
 #endif  // POSETRANSFER_PIPELINE_MODEL_JOINT_PLACEMENT_H_

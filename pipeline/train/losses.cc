@@ -41,16 +41,13 @@ at::Tensor KeypointError(const at::Tensor& keypoints, const TrainingBatch& batch
 
 // Keypoints (B, K, 3) of canonical `points` (B, N, 3) turned by `facing` (B, 2) as a
 // runner reads them, without gradient: the detector in eval mode (the keypoint subsets),
-// joint placement, then `crop_rounds` rounds of the crop refiner on `dense` (B, D, 3).
+// then PlaceAndRefineKeypoints (the crop refiner only where `dense`, (B, D, 3), is defined).
 at::Tensor RunnerKeypoints(PoseTransferNet& net, const at::Tensor& points,
-                           const at::Tensor& facing, const at::Tensor& dense, int crop_rounds) {
+                           const at::Tensor& facing, const at::Tensor& dense) {
   at::NoGradGuard no_grad;
   const EvalModeGuard eval_mode(net);
   MeshAnalysis m = net->Analyze(points, facing, /*encode_points=*/false);
-  PlaceJointsFromWeights(*net, m, net->joint_placement_rounds());
-  for (int round = 0; round < crop_rounds; ++round) {
-    m.keypoints = net->CropRefinedKeypoints(dense, m.keypoints, facing);
-  }
+  PlaceAndRefineKeypoints(*net, m, dense);
   return m.keypoints;
 }
 
@@ -103,7 +100,7 @@ StepLosses ComputeCropLosses(PoseTransferNet& net, const TrainingBatch& batch,
         centres = centres.index_copy(
             0, rows,
             RunnerKeypoints(net, batch.points[r].index_select(0, rows),
-                            facing.index_select(0, rows), at::Tensor(), /*crop_rounds=*/0));
+                            facing.index_select(0, rows), /*dense=*/at::Tensor()));
       }
     }
     for (int round = 0; round < weights.crop_rounds; ++round) {
@@ -147,11 +144,11 @@ void AnalyzeLabelled(PoseTransferNet& net, const TrainingBatch& batch, const Los
     }
     if (weights.runner_keypoints) {
       // The runner's values with the detector's gradients; the twist read again from them.
-      const int rounds = net->options().keypoint_crops ? net->keypoint_crop_rounds() : 0;
-      TORCH_CHECK(rounds == 0 || batch.dense[r].defined(),
+      TORCH_CHECK(!net->options().keypoint_crops || net->keypoint_crop_rounds() == 0 ||
+                      batch.dense[r].defined(),
                   "runner_keypoints with a crop refiner needs the batch's dense samples");
       MeshAnalysis& m = analysis[r];
-      const at::Tensor read = RunnerKeypoints(net, batch.points[r], jittered, batch.dense[r], rounds);
+      const at::Tensor read = RunnerKeypoints(net, batch.points[r], jittered, batch.dense[r]);
       m.keypoints = m.keypoints + (read - m.keypoints).detach();
       m.twist = net->Twist(m.twist_global, m.keypoints);
     }
