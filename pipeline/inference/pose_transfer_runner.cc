@@ -97,7 +97,7 @@ absl::Status ValidateFitSteps(const char* what, int steps) {
 }
 
 // Whether models of skeleton `tree` take the surface fit. Measured: 30 steps took the
-// quadruped list from 14.95 to 52.61 (README).
+// quadruped list from 14.95 to 52.61 (docs/learned-pipeline.md).
 bool TakesSurfaceFit(const std::string& tree) { return tree == Humanoid24Tree().name(); }
 
 // The surface fit's steps in a transfer to `target`: those `options` ask for, else (-1)

@@ -28,7 +28,7 @@ inline constexpr int kMaxKeypointReadings = 8;
 inline constexpr int kMaxKeypointSubsets = 4;
 
 /// The keypoint subsets a model of skeleton `tree` reads unless told otherwise: 2 for
-/// humanoid-24 (its real characters gain: the README's "Keypoint readings and subsets"),
+/// humanoid-24 (its real characters gain; see docs/learned-pipeline.md),
 /// 1 for others (the quadruped list loses).
 int DefaultKeypointSubsets(const std::string& tree);
 
@@ -39,23 +39,23 @@ struct RunnerOptions {
   MeshLimits limits;
   /// The keypoint detector also reads each mesh's mirror image and averages both answers
   /// (PoseTransferNetImpl::set_mirror_keypoints): more accurate, and a second detector
-  /// pass per mesh (see the README for both).
+  /// pass per mesh (docs/learned-pipeline.md has both).
   bool mirror_keypoints = false;
   /// Sets of surface samples the keypoint detector reads of each mesh (1 to
   /// kMaxKeypointReadings), its answers averaged (PoseTransferNetImpl::set_keypoint_readings):
-  /// a detector pass per set. The README has what they gain and cost.
+  /// a detector pass per set. docs/learned-pipeline.md has what they gain and cost.
   int keypoint_readings = 1;
   /// The detector reads each set of samples as this many interleaved subsets (1 to
   /// kMaxKeypointSubsets; PoseTransferNetImpl::set_keypoint_subsets), its answers
   /// averaged: at about the cost of one whole reading, keypoints that carry over to real
-  /// characters better. -1: the model's default, DefaultKeypointSubsets. The README has
+  /// characters better. -1: the model's default, DefaultKeypointSubsets. The docs have
   /// what they gain and cost.
   int keypoint_subsets = -1;
   /// Rounds of joint placement from skinning weights after detection (0 = none, at most
   /// 8; see pipeline/model/joint_placement.h): the limbs' far joints (knees, ankles, feet,
   /// elbows, wrists, hands and a quadruped's legs) move to where the weights pass from
   /// bone to bone. Each round runs the skinning network once on 1,024 of the mesh's
-  /// points, targets' too. -1: the default (2); the README has what it gains and costs.
+  /// points, targets' too. -1: the default (2); the docs have what it gains and costs.
   int joint_placement_rounds = -1;
   /// Rounds of the crop refiner after detection and joint placement, for models that
   /// have one (PoseTransferNetImpl::CropRefinedKeypoints; others ignore it): each corrects
@@ -84,7 +84,7 @@ struct RunnerOptions {
   /// for a number (TransferOptions::fit_steps = -1), by models that take the fit
   /// (humanoid; others never fit): -1 = the default (kDefaultSurfaceFitSteps, 1), 0 =
   /// none, at most kMaxSurfaceFitSteps (200). A target whose keypoints were given keeps
-  /// them unless the transfer asks for steps. The README has what a step gains and costs.
+  /// them unless the transfer asks for steps. The docs have what a step gains and costs.
   int fit_steps = -1;
 };
 
@@ -98,7 +98,7 @@ struct TransferOptions {
   bool keep_source_orientation = false;
   /// Steps of the surface fit (0 = none, up to kMaxSurfaceFitSteps = 200; see
   /// pipeline/model/surface_fit.h): the target's keypoints are moved so that the result
-  /// overlays the target's surface. About 10 ms a step here; the README has what it
+  /// overlays the target's surface. About 10 ms a step here; docs/learned-pipeline.md has what it
   /// gains. -1: the runner's default (RunnerOptions::fit_steps). Humanoid models only:
   /// others refuse a positive number (see Transfer) and take -1 as none.
   int fit_steps = -1;

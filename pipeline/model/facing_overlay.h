@@ -6,7 +6,7 @@
 // vote check are sure enough of the first. Only the two meshes' relative facing matters
 // to a transfer (both a half turn off pose the source about as well as neither), so the
 // source's reading is kept and only the target's turned. The check does not run for
-// ambiguous sources: the overlay of a source the model reads poorly misleads (README).
+// ambiguous sources: a poorly read source misleads the overlay (docs/learned-pipeline.md).
 #ifndef POSETRANSFER_PIPELINE_MODEL_FACING_OVERLAY_H_
 #define POSETRANSFER_PIPELINE_MODEL_FACING_OVERLAY_H_
 

@@ -110,7 +110,7 @@ inline constexpr int kDefaultKeypointCropRounds = 2;
 inline constexpr int kMaxKeypointCropRounds = 4;
 /// Steps of the surface fit (pipeline/model/surface_fit.h) a transfer by a humanoid model
 /// makes unless told otherwise (PoseTransferNetImpl::set_default_fit_steps). One step
-/// gains on every list of the README and costs about 10 ms.
+/// gains on every list of docs/learned-pipeline.md and costs about 10 ms.
 inline constexpr int kDefaultSurfaceFitSteps = 1;
 /// The front/back check turns an estimated facing round when its logit is below this.
 inline constexpr double kFacingCheckThreshold = 0.0;
