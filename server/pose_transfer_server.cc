@@ -91,6 +91,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferServer>> PoseTransferServer::Start(
   runner.facing_vote_check = options.facing_vote_check;
   runner.facing_overlay_check = options.facing_overlay_check;
   runner.skeleton_twist = options.skeleton_twist;
+  runner.bone_side_check = options.bone_side_check;
   runner.fit_steps = options.fit_steps;
   ModelManagerOptions m;
   m.root = options.model_root;

@@ -48,6 +48,8 @@ struct ServerOptions {
   bool facing_overlay_check = true;
   /// pipeline::RunnerOptions::skeleton_twist for every model.
   bool skeleton_twist = true;
+  /// pipeline::RunnerOptions::bone_side_check for every model.
+  bool bone_side_check = true;
   /// pipeline::RunnerOptions::fit_steps for every model: the surface fit's steps for
   /// requests that leave options.fit_steps unset (-1: the default).
   int fit_steps = -1;

@@ -45,6 +45,9 @@ ABSL_FLAG(bool, facing_overlay_check, true,
           "where a target's estimated facing is ambiguous, also read it turned round and keep "
           "that reading if the source posed by it overlays the target closer (a second target "
           "analysis and two more poses, for those transfers only)");
+ABSL_FLAG(bool, bone_side_check, true,
+          "drop a source's skinning weights on bones that lie outside the surface around "
+          "their vertex (posed sources whose parts touch)");
 ABSL_FLAG(int, fit_steps, -1,
           "surface fit steps of humanoid models' transfers whose request leaves "
           "options.fit_steps unset (0 = none, up to 200, -1 = the default, 1; about 10 ms "
@@ -96,6 +99,7 @@ int Run() {
   o.facing_vote_check = absl::GetFlag(FLAGS_facing_vote_check);
   o.facing_overlay_check = absl::GetFlag(FLAGS_facing_overlay_check);
   o.skeleton_twist = absl::GetFlag(FLAGS_skeleton_twist);
+  o.bone_side_check = absl::GetFlag(FLAGS_bone_side_check);
   o.fit_steps = absl::GetFlag(FLAGS_fit_steps);
   o.analysis_cache_entries = static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_cache_entries)));
   o.metrics_address = absl::GetFlag(FLAGS_metrics_address);

@@ -22,6 +22,7 @@ posetransfer_add_test(geometry_test LABEL notorch
     pipeline/geometry/pose_metrics_test.cc
     pipeline/geometry/surface_samples_test.cc
     pipeline/geometry/unique_edges_test.cc
+    pipeline/geometry/vertex_normals_test.cc
   LIBS posetransfer_geometry posetransfer_codec)
 
 posetransfer_add_test(common_test LABEL notorch
@@ -128,6 +129,7 @@ if(POSETRANSFER_WITH_TORCH)
     FIXTURES_REQUIRED node_packages)
   posetransfer_add_test(model_test LABEL torch
     SOURCES pipeline/model/model_test.cc pipeline/model/joint_placement_test.cc
+            pipeline/model/bone_side_check_test.cc
             pipeline/model/facing_vote_test.cc pipeline/model/facing_report_test.cc
             pipeline/model/facing_overlay_test.cc pipeline/model/keypoint_crops_test.cc
             testing/seeded_torch.cc testing/unseen_characters.cc

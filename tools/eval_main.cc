@@ -79,6 +79,10 @@ ABSL_FLAG(bool, facing_overlay_check, true,
           "With --model: read an ambiguous target turned round as well and keep the reading "
           "whose result overlays it closer (RunnerOptions::facing_overlay_check; "
           "--nofacing_overlay_check: never).");
+ABSL_FLAG(bool, bone_side_check, true,
+          "With --model: drop a source's skinning weights on bones that lie outside the "
+          "surface around their vertex (RunnerOptions::bone_side_check; "
+          "--nobone_side_check: the network's weights as they are).");
 ABSL_FLAG(bool, skeleton_twist, true,
           "With --model: the twist of hips, shoulders and the chest from the skeleton where "
           "it shows it (RunnerOptions::skeleton_twist; --noskeleton_twist: the twist network "
@@ -129,7 +133,8 @@ absl::StatusOr<std::unique_ptr<pipeline::PoseTransferRunner>> LoadRunner() {
        .keypoint_crop_rounds = absl::GetFlag(FLAGS_keypoint_crop_rounds),
        .facing_vote_check = absl::GetFlag(FLAGS_facing_vote_check),
        .facing_overlay_check = absl::GetFlag(FLAGS_facing_overlay_check),
-       .skeleton_twist = absl::GetFlag(FLAGS_skeleton_twist)});
+       .skeleton_twist = absl::GetFlag(FLAGS_skeleton_twist),
+       .bone_side_check = absl::GetFlag(FLAGS_bone_side_check)});
 }
 
 // What of the labels the model is given: which meshes' keypoints (--labelled_keypoints)

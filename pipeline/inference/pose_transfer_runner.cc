@@ -12,8 +12,10 @@
 #include "pipeline/common/heap_tuning.h"
 #include "pipeline/common/status_macros.h"
 #include "pipeline/geometry/surface_samples.h"
+#include "pipeline/geometry/vertex_normals.h"
 #include "pipeline/inference/transfer_with_network.h"
 #include "pipeline/kinematics/tensor_convert.h"
+#include "pipeline/model/bone_side_check.h"
 #include "pipeline/model/facing_overlay.h"
 #include "pipeline/model/joint_placement.h"
 #include "pipeline/model/model_repository.h"
@@ -252,7 +254,16 @@ absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Me
     AnalysisResult out;
     out.keypoints = FromCanonical(ToVertices(m.keypoints), frame).cast<double>();
     if (source) {
-      weights = weights_given != nullptr ? WeightsTensor(*weights_given) : net->Skin(m);
+      if (weights_given != nullptr) {
+        weights = WeightsTensor(*weights_given);
+      } else {
+        weights = net->Skin(m);
+        if (net->bone_side_check()) {
+          const at::Tensor normals =
+              PointsTensor(VertexNormals(ToCanonical(mesh.V, frame), mesh.F));
+          weights = CheckBoneSides(net->tree(), m.points, normals, m.keypoints, weights);
+        }
+      }
       out.weights = ToWeights(weights);
     }
     if (!out.keypoints.allFinite() || !out.weights.allFinite()) {
@@ -381,6 +392,7 @@ absl::StatusOr<std::unique_ptr<PoseTransferRunner>> PoseTransferRunner::Load(
   state->model.net->set_facing_vote_check(options.facing_vote_check);
   state->model.net->set_skeleton_twist(options.skeleton_twist);
   state->model.net->set_facing_overlay_check(options.facing_overlay_check);
+  state->model.net->set_bone_side_check(options.bone_side_check);
   if (options.joint_placement_rounds >= 0) {
     state->model.net->set_joint_placement_rounds(options.joint_placement_rounds);
   }

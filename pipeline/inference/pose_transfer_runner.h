@@ -80,6 +80,11 @@ struct RunnerOptions {
   /// where it shows it clearly (a bend of over about 24 degrees), not from the twist
   /// network alone (PoseTransferNetImpl::set_skeleton_twist, TwistReferences).
   bool skeleton_twist = true;
+  /// A source's skinning weights on a bone that lies outside the surface around their
+  /// vertex are dropped and the rest renormalised (pipeline/model/bone_side_check.h,
+  /// PoseTransferNetImpl::set_bone_side_check): they come from a posed source whose parts
+  /// touch. About 1 ms for a 7k-vertex source.
+  bool bone_side_check = true;
   /// Steps of the surface fit (pipeline/model/surface_fit.h) in transfers that do not ask
   /// for a number (TransferOptions::fit_steps = -1), by models that take the fit
   /// (humanoid; others never fit): -1 = the default (kDefaultSurfaceFitSteps, 1), 0 =

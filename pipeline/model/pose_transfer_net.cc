@@ -225,14 +225,19 @@ at::Tensor ForwardWithMeshFeatures(torch::nn::Sequential& mlp,
   return y;
 }
 
-at::Tensor BoneDistances(const KinematicTree& tree, const at::Tensor& points,
-                         const at::Tensor& joints) {
+at::Tensor BoneOffsets(const KinematicTree& tree, const at::Tensor& points,
+                       const at::Tensor& joints) {
   const at::Tensor a = joints.unsqueeze(1);                      // (B, 1, K, 3)
   const at::Tensor ab = BoneEnds(tree, joints).unsqueeze(1) - a;  // (B, 1, K, 3)
   const at::Tensor ap = points.unsqueeze(2) - a;                  // (B, N, K, 3)
   const at::Tensor t =
       ((ap * ab).sum(-1) / ab.square().sum(-1).clamp_min(1e-12)).clamp(0.0, 1.0);
-  return (ap - t.unsqueeze(-1) * ab).square().sum(-1).clamp_min(1e-12).sqrt();
+  return ap - t.unsqueeze(-1) * ab;
+}
+
+at::Tensor BoneDistances(const KinematicTree& tree, const at::Tensor& points,
+                         const at::Tensor& joints) {
+  return BoneOffsets(tree, points, joints).square().sum(-1).clamp_min(1e-12).sqrt();
 }
 
 PoseTransferNetImpl::PoseTransferNetImpl(const KinematicTree& tree,

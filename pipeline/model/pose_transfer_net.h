@@ -281,6 +281,12 @@ class PoseTransferNetImpl : public torch::nn::Module {
   void set_facing_overlay_check(bool on) { facing_overlay_check_ = on; }
   bool facing_overlay_check() const { return facing_overlay_check_ && !is_training(); }
 
+  /// Whether a source's skinning weights outside training go through the bone-side check
+  /// (pipeline/model/bone_side_check.h; AnalyzeWithNetwork's sources; on by default). Not
+  /// part of the checkpoint. Set before sharing the module.
+  void set_bone_side_check(bool on) { bone_side_check_ = on; }
+  bool bone_side_check() const { return bone_side_check_ && !is_training(); }
+
   /// Whether transfers outside training take the twist of a joint above a hinge (hips,
   /// shoulders) or between two side joints (the chest) from the skeleton where it shows
   /// it (pipeline/kinematics/twist_references.h; on by default). Not part of the
@@ -329,6 +335,7 @@ class PoseTransferNetImpl : public torch::nn::Module {
   int default_fit_steps_ = kDefaultSurfaceFitSteps;
   bool facing_vote_check_ = true;
   bool facing_overlay_check_ = true;
+  bool bone_side_check_ = true;
   bool skeleton_twist_ = true;
   const at::Tensor twist_references_;  // TwistReferences(tree_)
 
@@ -434,6 +441,9 @@ at::Tensor ForwardWithMeshFeatures(torch::nn::Sequential& mlp,
 /// its parent's bone by kLeafBoneExtension of that bone's length.
 at::Tensor BoneDistances(const KinematicTree& tree, const at::Tensor& points,
                          const at::Tensor& joints);
+/// Offsets (B, N, K, 3) to points (B, N, 3) from their nearest points on those bones.
+at::Tensor BoneOffsets(const KinematicTree& tree, const at::Tensor& points,
+                       const at::Tensor& joints);
 
 }  // namespace posetransfer::pipeline
 

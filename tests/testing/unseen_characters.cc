@@ -20,7 +20,7 @@ std::vector<UnseenMesh> UnseenPosedMeshes(const pipeline::KinematicTree& tree, i
       const pipeline::synth::PosedMesh posed =
           pipeline::synth::PoseRestMesh(tree, c.rest_joints, c.train.mesh.V, c.train.weights,
                                         pipeline::synth::SamplePose(tree, rng));
-      meshes.push_back({pipeline::Mesh{posed.V, c.train.mesh.F}, posed.joints});
+      meshes.push_back({pipeline::Mesh{posed.V, c.train.mesh.F}, posed.joints, c.train.weights});
     }
   }
   return meshes;

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "pipeline/codec/vertex_attribute.h"
 #include "pipeline/geometry/mesh.h"
 #include "pipeline/skeleton/kinematic_tree.h"
 #include "pipeline/synth/rest_skeleton.h"
@@ -15,6 +16,7 @@ namespace posetransfer::testing {
 struct UnseenMesh {
   pipeline::Mesh mesh;      // the character's train-resolution mesh, posed (metres, +Y up)
   pipeline::synth::Joints joints;  // K by 3, the rig's posed joints
+  pipeline::AttributeValues weights;  // #V by K, the rig's skinning weights
 };
 
 /// `identities` characters of `tree` (ids "unseen0", ..., seeds first_seed, first_seed +

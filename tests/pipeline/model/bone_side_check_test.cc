@@ -1,0 +1,145 @@
+// The bone-side check of skinning weights: which weights it drops and which it keeps.
+#include "pipeline/model/bone_side_check.h"
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <vector>
+
+#include <ATen/ATen.h>
+#include <gtest/gtest.h>
+
+#include "pipeline/inference/pose_transfer_runner.h"
+#include "pipeline/skeleton/standard_trees.h"
+#include "tests/testing/unseen_characters.h"
+
+namespace posetransfer::pipeline {
+namespace {
+
+// A tube along +X (x in [0.1, 0.9], radius 0.05, outward normals) about left_hip's bone,
+// and spine1's bone parallel to it at height `spine_y`. Every vertex weighs half on each.
+struct Tube {
+  at::Tensor points, normals, joints, weights;
+  int hip, spine;
+};
+
+Tube MakeTube(double spine_y) {
+  const KinematicTree& tree = Humanoid24Tree();
+  const int64_t rings = 9, around = 16;
+  const at::Tensor x = at::linspace(0.1, 0.9, rings).repeat_interleave(around);
+  const at::Tensor angle = at::arange(around).repeat(rings) * (2 * M_PI / around);
+  Tube t;
+  t.normals = at::stack({at::zeros_like(angle), angle.cos(), angle.sin()}, -1)
+                  .unsqueeze(0)
+                  .to(at::kFloat);
+  t.points = (at::stack({x, at::zeros_like(x), at::zeros_like(x)}, -1).unsqueeze(0) +
+              0.05 * t.normals)
+                 .to(at::kFloat);
+  // Every joint far below; the two bones where the tube needs them.
+  t.joints = at::zeros({1, tree.num_joints(), 3});
+  t.joints.select(2, 1).fill_(-10.0);
+  t.hip = tree.JointIndex("left_hip").value();
+  t.spine = tree.JointIndex("spine1").value();
+  t.joints[0][t.hip] = at::tensor({0.0f, 0.0f, 0.0f});
+  t.joints[0][tree.JointIndex("left_knee").value()] = at::tensor({1.0f, 0.0f, 0.0f});
+  t.joints[0][t.spine] = at::tensor({0.0f, static_cast<float>(spine_y), 0.0f});
+  t.joints[0][tree.JointIndex("spine2").value()] =
+      at::tensor({1.0f, static_cast<float>(spine_y), 0.0f});
+  t.weights = at::zeros({1, rings * around, tree.num_joints()});
+  t.weights.select(2, t.hip).fill_(0.5);
+  t.weights.select(2, t.spine).fill_(0.5);
+  return t;
+}
+
+// The spine's bone 0.15 above the tube's top: the vertices whose surface faces it give
+// its weight to the hip; those on the far side and on the flanks keep both.
+TEST(BoneSideCheck, DropsBonesOutsideTheSurface) {
+  const Tube t = MakeTube(0.2);
+  const at::Tensor checked =
+      CheckBoneSides(Humanoid24Tree(), t.points, t.normals, t.joints, t.weights);
+  ASSERT_EQ(checked.sizes(), t.weights.sizes());
+  EXPECT_TRUE(at::allclose(checked.sum(-1), at::ones({1, t.points.size(1)})));
+  int dropped = 0;
+  for (int64_t v = 0; v < t.points.size(1); ++v) {
+    const double ny = t.normals[0][v][1].item<double>();
+    // The spine's nearest point lies 0.2 ny - 0.05 beyond the vertex's tangent plane.
+    const double spine = checked[0][v][t.spine].item<double>();
+    if (ny > 0.5) {
+      EXPECT_EQ(spine, 0.0) << "vertex " << v;
+      EXPECT_NEAR(checked[0][v][t.hip].item<double>(), 1.0, 1e-6);
+      ++dropped;
+    } else if (ny <= 0.0) {
+      EXPECT_NEAR(spine, 0.5, 1e-6) << "vertex " << v;
+    }
+  }
+  EXPECT_EQ(dropped, 9 * 5);  // 5 of each ring's 16 normals lean up by under 60 degrees
+}
+
+// A bone just outside a thin limb (here 0.01 beyond its top, under kBoneSideDistance) is
+// one the detector placed a little off the limb's axis: kept.
+TEST(BoneSideCheck, KeepsBonesJustOutside) {
+  const Tube t = MakeTube(0.05 + 0.01);
+  EXPECT_TRUE(at::equal(
+      CheckBoneSides(Humanoid24Tree(), t.points, t.normals, t.joints, t.weights), t.weights));
+}
+
+// Vertices without a normal, and vertices that would keep under kBoneSideMinKept of their
+// weight, keep their weights as they were.
+TEST(BoneSideCheck, LeavesVerticesItCannotJudge) {
+  Tube t = MakeTube(0.2);
+  t.normals.zero_();
+  EXPECT_TRUE(at::equal(
+      CheckBoneSides(Humanoid24Tree(), t.points, t.normals, t.joints, t.weights), t.weights));
+  t = MakeTube(0.2);
+  t.weights.select(2, t.hip).fill_(0.01);
+  t.weights.select(2, t.spine).fill_(0.99);
+  EXPECT_TRUE(at::allclose(
+      CheckBoneSides(Humanoid24Tree(), t.points, t.normals, t.joints, t.weights), t.weights));
+}
+
+// A shipped model on posed quadrupeds it has not seen: with the check, each vertex's
+// weights are the network's with some dropped and the rest scaled up, and they come
+// closer to the rig's (mean half-L1).
+TEST(BoneSideCheck, BringsAShippedModelsWeightsCloserToTheRig) {
+  std::vector<std::unique_ptr<PoseTransferRunner>> runners;
+  for (bool check : {false, true}) {
+    absl::StatusOr<std::unique_ptr<PoseTransferRunner>> r = PoseTransferRunner::Load(
+        POSETRANSFER_SOURCE_DIR "/models/quadruped/19", {.threads = 1, .bone_side_check = check});
+    ASSERT_TRUE(r.ok()) << r.status();
+    runners.push_back(std::move(*r));
+  }
+  double error[2] = {0, 0};
+  int64_t changed = 0, vertices = 0;
+  const std::vector<testing::UnseenMesh> meshes = testing::UnseenPosedMeshes(
+      Quadruped26Tree(), 3, 3, /*first_seed=*/910, /*pose_seed=*/78);
+  for (const testing::UnseenMesh& posed : meshes) {
+    AttributeValues w[2];
+    for (int i = 0; i < 2; ++i) {
+      absl::StatusOr<AnalysisResult> a = runners[i]->Analyze(posed.mesh, {});
+      ASSERT_TRUE(a.ok()) << a.status();
+      w[i] = a->weights;
+      error[i] += 0.5 * (w[i] - posed.weights).cwiseAbs().sum();
+    }
+    for (Eigen::Index v = 0; v < w[0].rows(); ++v) {
+      // Kept weights all scaled by one factor (1 where nothing was dropped).
+      Eigen::Index k = 0;
+      w[1].row(v).maxCoeff(&k);
+      const double scale = w[1](v, k) / w[0](v, k);
+      EXPECT_GE(scale, 1.0 - 1e-5);
+      for (Eigen::Index j = 0; j < w[0].cols(); ++j) {
+        if (w[1](v, j) != 0.0f) EXPECT_NEAR(w[1](v, j), scale * w[0](v, j), 1e-5) << v;
+      }
+      changed += scale > 1.0 + 1e-5;
+    }
+    vertices += w[0].rows();
+  }
+  std::printf("weights from the rig's: %.4f unchecked, %.4f checked (%lld of %lld vertices)\n",
+              error[0] / vertices, error[1] / vertices, static_cast<long long>(changed),
+              static_cast<long long>(vertices));
+  EXPECT_GT(changed, 0);
+  EXPECT_LT(error[1], error[0]);
+}
+
+}  // namespace
+}  // namespace posetransfer::pipeline
