@@ -47,6 +47,7 @@ const Fixture* Load() {
     // POSETRANSFER_FACING_VOTE_CHECK=0: RunnerOptions::facing_vote_check off;
     // POSETRANSFER_SKELETON_TWIST=0: RunnerOptions::skeleton_twist off;
     // POSETRANSFER_FACING_OVERLAY_CHECK=0: RunnerOptions::facing_overlay_check off;
+    // POSETRANSFER_BONE_SIDE_CHECK=0: RunnerOptions::bone_side_check off;
     // POSETRANSFER_FIT_STEPS=N: RunnerOptions::fit_steps (the default transfers' surface fit).
     const bool mirror = std::getenv("POSETRANSFER_MIRROR_KEYPOINTS") != nullptr;
     const char* readings_text = std::getenv("POSETRANSFER_KEYPOINT_READINGS");
@@ -63,15 +64,17 @@ const Fixture* Load() {
     const bool twist = twist_text == nullptr || std::string(twist_text) != "0";
     const char* overlay_text = std::getenv("POSETRANSFER_FACING_OVERLAY_CHECK");
     const bool overlay = overlay_text == nullptr || std::string(overlay_text) != "0";
+    const char* side_text = std::getenv("POSETRANSFER_BONE_SIDE_CHECK");
+    const bool side = side_text == nullptr || std::string(side_text) != "0";
     const char* fit_text = std::getenv("POSETRANSFER_FIT_STEPS");
     const int fit_steps = fit_text != nullptr ? std::atoi(fit_text) : -1;
     std::fprintf(stderr,
                  "transfer_benchmark: %s%s, keypoint readings %d, subsets %d, joint placement "
-                 "rounds %d, crop rounds %d, fit steps %d (-1: default)%s%s%s\n",
+                 "rounds %d, crop rounds %d, fit steps %d (-1: default)%s%s%s%s\n",
                  model.c_str(), mirror ? ", mirror_keypoints" : "", readings, subsets, rounds,
                  crop_rounds, fit_steps,
                  vote ? "" : ", no facing vote check", twist ? "" : ", no skeleton twist",
-                 overlay ? "" : ", no facing overlay check");
+                 overlay ? "" : ", no facing overlay check", side ? "" : ", no bone-side check");
     auto runner = PoseTransferRunner::Load(model, {.threads = 2,
                                                    .mirror_keypoints = mirror,
                                                    .keypoint_readings = readings,
@@ -81,6 +84,7 @@ const Fixture* Load() {
                                                    .facing_vote_check = vote,
                                                    .facing_overlay_check = overlay,
                                                    .skeleton_twist = twist,
+                                                   .bone_side_check = side,
                                                    .fit_steps = fit_steps});
     // The 6,710-vertex sample as both source and target.
     auto s = ReadMeshFile(root + "/samples/humanoid_tgt.obj");
