@@ -83,7 +83,7 @@ struct RunnerOptions {
   /// A source's skinning weights on a bone that lies outside the surface around their
   /// vertex are dropped and the rest renormalised (pipeline/model/bone_side_check.h,
   /// PoseTransferNetImpl::set_bone_side_check): they come from a posed source whose parts
-  /// touch. About 1 ms for a 7k-vertex source.
+  /// touch. About 3 ms of a 6,710-vertex source's analysis.
   bool bone_side_check = true;
   /// Steps of the surface fit (pipeline/model/surface_fit.h) in transfers that do not ask
   /// for a number (TransferOptions::fit_steps = -1), by models that take the fit

@@ -21,8 +21,9 @@ namespace posetransfer::pipeline {
 inline constexpr double kBoneSideCosine = 0.15;
 inline constexpr double kBoneSideDistance = 0.02;
 /// A vertex that would keep less than this share of its weight keeps its weights as they
-/// were (a vertex the check cannot judge, e.g. on a surface wound inside out locally).
-inline constexpr double kBoneSideMinKept = 0.05;
+/// were: the network gave it mostly to bones outside its surface, and what is left is too
+/// little to be read (scaled up, it did far worse), or its surface winds inside out.
+inline constexpr double kBoneSideMinKept = 0.2;
 
 /// Skinning weights (B, N, K; rows sum to 1) of `points` (B, N, 3) with unit outward
 /// normals `normals` (B, N, 3; a zero row is never checked), the bones of `tree` given by
