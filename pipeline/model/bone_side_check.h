@@ -24,12 +24,18 @@ inline constexpr double kBoneSideDistance = 0.02;
 /// were: the network gave it mostly to bones outside its surface, and what is left is too
 /// little to be read (scaled up, it did far worse), or its surface winds inside out.
 inline constexpr double kBoneSideMinKept = 0.2;
+/// Half-widths of the ramps about those thresholds: a weight is dropped in full 0.05 past
+/// its cosine's and 0.005 past its distance's, kept in full as far short of them, and in
+/// part between; a vertex's checked weights replace its own in full from 0.05 over the
+/// share it keeps. A small change in the mesh or the keypoints makes a small change.
+inline constexpr double kBoneSideRamp = 0.05;
+inline constexpr double kBoneSideDistanceRamp = 0.005;
 
 /// Skinning weights (B, N, K; rows sum to 1) of `points` (B, N, 3) with unit outward
 /// normals `normals` (B, N, 3; a zero row is never checked), the bones of `tree` given by
 /// its joints `joints` (B, K, 3), all in one frame (canonical units): each row without
-/// the weights on bones lying outside its vertex's surface (as above), renormalised to
-/// sum to 1. (B, N, K).
+/// the weights on bones lying outside its vertex's surface (as above, in part within the
+/// ramps), renormalised to sum to 1. (B, N, K).
 at::Tensor CheckBoneSides(const KinematicTree& tree, const at::Tensor& points,
                           const at::Tensor& normals, const at::Tensor& joints,
                           const at::Tensor& weights);

@@ -96,6 +96,8 @@ TEST(FacingOverlay, TransferReadsTheTargetTurnedRoundExactlyWhereTheRuleSays) {
     at::manual_seed(seed);
     PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
     net->eval();
+    // The rule below reads the skinning network's weights as they are.
+    net->set_bone_side_check(false);
     const absl::StatusOr<AnalysisResult> s = AnalyzeWithNetwork(net, meshes[0].mesh, {});
     const absl::StatusOr<AnalysisResult> t =
         AnalyzeWithNetwork(net, meshes[1].mesh, {}, AnalysisRole::kTarget);
