@@ -16,6 +16,7 @@
 #include "absl/strings/str_cat.h"
 #include "pipeline/common/file_io.h"
 #include "pipeline/common/status_macros.h"
+#include "pipeline/geometry/vertex_normals.h"
 
 namespace posetransfer::pipeline {
 namespace {
@@ -546,17 +547,13 @@ absl::StatusOr<std::vector<double>> SampleChannel(const tinygltf::Model& m,
   return a;
 }
 
-// Area-weighted vertex normals of #V by 3 `V` over `triangles` (3 per triangle).
-Vertices VertexNormals(const Vertices& V, const std::vector<int32_t>& triangles) {
-  Vertices N = Vertices::Zero(V.rows(), 3);
-  for (size_t t = 0; t + 2 < triangles.size(); t += 3) {
-    const Eigen::Vector3f a = V.row(triangles[t]), b = V.row(triangles[t + 1]), c = V.row(triangles[t + 2]);
-    const Eigen::RowVector3f n = (b - a).cross(c - a).transpose();
-    for (int k = 0; k < 3; ++k) N.row(triangles[t + k]) += n;
-  }
-  for (int64_t v = 0; v < N.rows(); ++v) {
-    const float len = N.row(v).norm();
-    N.row(v) = len > 0 ? Eigen::RowVector3f(N.row(v) / len) : Eigen::RowVector3f(0, 1, 0);
+// Unit vertex normals of #V by 3 `V` over `triangles` (3 per triangle) as glTF needs them:
+// VertexNormals, with +Y where a vertex is on no triangle of non-zero area.
+Vertices GltfVertexNormals(const Vertices& V, const std::vector<int32_t>& triangles) {
+  const Eigen::Index count = static_cast<Eigen::Index>(triangles.size() / 3);
+  Vertices N = VertexNormals(V, Eigen::Map<const Faces>(triangles.data(), count, 3));
+  for (Eigen::Index v = 0; v < N.rows(); ++v) {
+    if (N.row(v).squaredNorm() == 0.0f) N.row(v) = Eigen::RowVector3f(0, 1, 0);
   }
   return N;
 }
@@ -765,7 +762,7 @@ absl::Status GltfScene::WriteWithVertices(const std::string& path, const Vertice
     prim.attributes["POSITION"] = positions;
     stored_as[inst.position_accessor] = positions;
     if (inst.normal_accessor >= 0) {
-      prim.attributes["NORMAL"] = StoreVec3(m, inst.normal_accessor, VertexNormals(local, inst.triangles),
+      prim.attributes["NORMAL"] = StoreVec3(m, inst.normal_accessor, GltfVertexNormals(local, inst.triangles),
                                             TINYGLTF_TARGET_ARRAY_BUFFER);
     }
     prim.attributes.erase("TANGENT");
@@ -803,7 +800,7 @@ absl::Status WriteGltf(const std::string& path, const Mesh& mesh, const GltfRig*
   SetBounds(mesh.V, m.accessors[positions]);
   prim.attributes["POSITION"] = positions;
   std::vector<int32_t> triangles(mesh.F.data(), mesh.F.data() + mesh.F.size());
-  const Vertices normals = VertexNormals(mesh.V, triangles);
+  const Vertices normals = GltfVertexNormals(mesh.V, triangles);
   prim.attributes["NORMAL"] = AppendAccessor(m, normals.data(), normals.size() * sizeof(float), nv,
                                              TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3,
                                              TINYGLTF_TARGET_ARRAY_BUFFER);

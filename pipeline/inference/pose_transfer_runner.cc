@@ -260,7 +260,7 @@ absl::StatusOr<AnalysisResult> AnalyzeWithNetwork(PoseTransferNet& net, const Me
         weights = net->Skin(m);
         if (net->bone_side_check()) {
           const at::Tensor normals =
-              PointsTensor(VertexNormals(ToCanonical(mesh.V, frame), mesh.F));
+              PointsTensor(OutwardVertexNormals(ToCanonical(mesh.V, frame), mesh.F));
           weights = CheckBoneSides(net->tree(), m.points, normals, m.keypoints, weights);
         }
       }

@@ -7,7 +7,8 @@
 namespace posetransfer::pipeline {
 namespace {
 
-// A sphere about the origin: every normal is the direction of its vertex.
+// A sphere about the origin: every normal is the direction of its vertex (Icosphere's
+// triangles wind counter-clockwise seen from outside).
 void ExpectRadial(const Mesh& sphere, const Vertices& normals) {
   ASSERT_EQ(normals.rows(), sphere.num_vertices());
   for (Eigen::Index v = 0; v < normals.rows(); ++v) {
@@ -21,13 +22,14 @@ TEST(VertexNormals, PointOutOfASphere) {
   ExpectRadial(sphere, VertexNormals(sphere.V, sphere.F));
 }
 
-TEST(VertexNormals, PointOutWhicheverWayTheTrianglesWind) {
+TEST(OutwardVertexNormals, PointOutWhicheverWayTheTrianglesWind) {
   Mesh sphere = testing::Icosphere(2);
+  ExpectRadial(sphere, OutwardVertexNormals(sphere.V, sphere.F));
   sphere.F.col(1).swap(sphere.F.col(2));
-  ExpectRadial(sphere, VertexNormals(sphere.V, sphere.F));
+  ExpectRadial(sphere, OutwardVertexNormals(sphere.V, sphere.F));
   // Away from the origin too: the volume is taken about the vertices' centroid.
   sphere.V.rowwise() += Eigen::RowVector3f(5.0f, -3.0f, 2.0f);
-  const Vertices normals = VertexNormals(sphere.V, sphere.F);
+  const Vertices normals = OutwardVertexNormals(sphere.V, sphere.F);
   sphere.V.rowwise() -= Eigen::RowVector3f(5.0f, -3.0f, 2.0f);
   ExpectRadial(sphere, normals);
 }
