@@ -79,6 +79,10 @@ ABSL_FLAG(bool, runner_keypoints, false,
           "read each mesh's keypoints as a runner reads them (joint placement and the crop "
           "refiner's rounds after the detector; the detector's gradients pass straight "
           "through). Needs --label_steps or --steps.");
+ABSL_FLAG(bool, train_bone_side_check, false,
+          "In the whole-model phase, the weights that skin the sources pass the runner's "
+          "bone-side check first (as posetransfer-server's --bone_side_check), so the "
+          "refiner learns from the coarse meshes a runner makes. Needs --steps.");
 ABSL_FLAG(int, facing_check, -1,
           "1 = a front/back check of the facing estimate (a head on the detector's feature "
           "that turns a mesh round when it rejects its facing), 0 = none (-1 = the preset's).");
@@ -208,6 +212,7 @@ int main(int argc, char** argv) {
   }
   if (absl::GetFlag(FLAGS_freeze_detector)) config->freeze_detector = true;
   if (absl::GetFlag(FLAGS_runner_keypoints)) config->loss.runner_keypoints = true;
+  if (absl::GetFlag(FLAGS_train_bone_side_check)) config->loss.bone_side_check = true;
   if (absl::GetFlag(FLAGS_keypoint_refinement) >= 0) {
     config->net.keypoint_refinement = absl::GetFlag(FLAGS_keypoint_refinement) > 0;
   }

@@ -2,6 +2,7 @@
 
 #include <ATen/ATen.h>
 
+#include "pipeline/model/bone_side_check.h"
 #include "pipeline/model/joint_placement.h"
 #include "pipeline/model/transfer.h"
 
@@ -194,6 +195,14 @@ StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
   at::Tensor weights_a, weights_d;
   AnalyzeLabelled(net, batch, weights, analysis, weights_a, weights_d, l);
 
+  // The weights that skin a source, as a runner's: checked where asked.
+  auto skinning = [&](int role, const at::Tensor& skin, const at::Tensor& joints) {
+    if (!weights.bone_side_check) return skin;
+    TORCH_CHECK(batch.normals[role].defined(), "bone_side_check needs the batch's normals");
+    return CheckBoneSides(net->tree(), batch.points[role], batch.normals[role], joints, skin);
+  };
+  weights_a = skinning(A, weights_a, analysis[A].keypoints);
+  weights_d = skinning(D, weights_d, analysis[D].keypoints);
   // Main transfer: identity 1 into identity 2's pose (no truth exists for it).
   const TransferResult main = TransferPose(net, analysis[A], analysis[C], weights_a);
   // Cycle: identity 2 (pose d) into the pose of the result must give back C.
@@ -224,7 +233,10 @@ StepLosses ComputeLosses(PoseTransferNet& net, const TrainingBatch& batch,
       m.twist = net->Twist(analysis[role].twist_global.detach(), m.keypoints);
       return m;
     };
-    l.labelled_self = error_to_b(TransferPose(net, labelled(A), labelled(B), at::Tensor()).refined);
+    const MeshAnalysis source = labelled(A);
+    l.labelled_self = error_to_b(
+        TransferPose(net, source, labelled(B), skinning(A, net->Skin(source), source.keypoints))
+            .refined);
   }
 
   const at::Tensor knn_a = NearestNeighbours(batch.points[A], 8);

@@ -51,6 +51,13 @@ struct LossWeights {
   /// runner's and the gradients the detector's (straight through); the keypoint term
   /// still reads the detector's own output. Off in the presets.
   bool runner_keypoints = false;
+  /// In the whole-model phase the weights that skin the sources (A, D, and A from its
+  /// labels) pass the runner's bone-side check first (CheckBoneSides on
+  /// TrainingBatch::normals, which must be defined), so the refiner learns from the coarse
+  /// meshes a runner makes and the skinning network is not pulled towards the weights
+  /// the check drops. The skin term still reads the network's own weights. Off in the
+  /// presets.
+  bool bone_side_check = false;
 };
 
 struct StepLosses {

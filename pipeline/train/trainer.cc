@@ -142,6 +142,10 @@ absl::Status TrainConfig::Validate() const {
         "runner_keypoints changes only the label and whole-model phases: give label_steps or "
         "steps");
   }
+  if (loss.bone_side_check && steps == 0) {
+    return absl::InvalidArgumentError(
+        "bone_side_check changes only the whole-model phase: give steps");
+  }
   PT_RETURN_IF_ERROR(net.Validate());
   if (!(augment.surface_fraction >= 0 && augment.surface_fraction <= 1)) {
     return absl::InvalidArgumentError("surface_fraction must be in [0, 1]");
@@ -239,6 +243,7 @@ std::string TrainConfig::ToJson() const {
   if (loss.labelled_self > 0) j["loss"]["labelled_self"] = loss.labelled_self;
   if (freeze_detector) j["freeze_detector"] = true;
   if (loss.runner_keypoints) j["loss"]["runner_keypoints"] = true;
+  if (loss.bone_side_check) j["loss"]["bone_side_check"] = true;
   if (crop_steps > 0) {
     j["crop_steps"] = crop_steps;
     j["loss"]["crop_noise"] = loss.crop_noise;
@@ -350,6 +355,7 @@ std::string TrainCommand(const TrainConfig& config) {
   if (!config.init_from.empty()) absl::StrAppend(&command, " --init_from ", config.init_from);
   if (config.freeze_detector) absl::StrAppend(&command, " --freeze_detector");
   if (config.loss.runner_keypoints) absl::StrAppend(&command, " --runner_keypoints");
+  if (config.loss.bone_side_check) absl::StrAppend(&command, " --train_bone_side_check");
   if (!config.extra_data.empty()) {
     absl::StrAppend(&command, " --extra_data ", absl::StrJoin(config.extra_data, ","));
   }
@@ -590,6 +596,7 @@ absl::StatusOr<PublishedModel> Train(const TrainConfig& input,
   if (config.crop_steps > 0 || (config.loss.runner_keypoints && config.net.keypoint_crops)) {
     augment.dense_samples = kCropSamples;
   }
+  augment.normals = config.loss.bone_side_check;
   std::uniform_int_distribution<int> point_count(config.min_points > 0 ? config.min_points : config.points,
                                                  config.points);
   int64_t skipped = 0;  // updates skipped since the last log row

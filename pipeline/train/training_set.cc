@@ -15,6 +15,7 @@
 #include "pipeline/common/status_macros.h"
 #include "pipeline/geometry/canonical_frame.h"
 #include "pipeline/geometry/surface_samples.h"
+#include "pipeline/geometry/vertex_normals.h"
 #include "pipeline/kinematics/tensor_convert.h"
 #include "pipeline/model/pose_transfer_net.h"
 #include "pipeline/skeleton/standard_trees.h"
@@ -214,7 +215,8 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
   std::normal_distribution<float> gauss(0.0f, 1.0f);
   const int k = static_cast<int>(set.identities[0].keypoints[0].rows());
   const HeadOfTree head = FindHead(set.tree);
-  std::vector<at::Tensor> pts[4], kps[4], world[4], center[4], scale[4], dense_points[4];
+  std::vector<at::Tensor> pts[4], kps[4], world[4], center[4], scale[4], dense_points[4],
+      normals[4];
   std::vector<float> facing_noise[4];
   for (int b = 0; b < batch; ++b) {
     const size_t i1 = DrawIdentity(set, augment.extra_share, set.identities.size(), u, rng);
@@ -294,6 +296,21 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
           V = SurfacePositions(id.poses[p], id.faces, surface);
         }
         V = V * R.transpose();
+        if (augment.normals) {
+          // The normals of the mesh as turned and stretched, so they stay its surface's.
+          const Vertices N = OutwardVertexNormals(id.poses[p] * R.transpose(), id.faces);
+          Vertices n(points, 3);
+          if (surface.empty()) {
+            for (int i = 0; i < points; ++i) n.row(i) = N.row(subset[i]);
+          } else {
+            n = SurfacePositions(N, id.faces, surface);
+            for (int i = 0; i < points; ++i) {
+              const float length = n.row(i).norm();
+              if (length > 0) n.row(i) /= length;
+            }
+          }
+          normals[role].push_back(ToTensor(n));
+        }
         const Vertices K = id.keypoints[p].cast<float>() * R.transpose();
         // Loaded meshes passed Validate(), so their frame always fits.
         const CanonicalFrame frame = *FitCanonicalFrame(V, UpAxis::kPlusY);
@@ -324,6 +341,7 @@ TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,
     out.scale[r] = at::stack(scale[r]);
     out.facing_noise[r] = at::tensor(facing_noise[r]);
     if (augment.dense_samples > 0) out.dense[r] = at::stack(dense_points[r]);
+    if (augment.normals) out.normals[r] = at::stack(normals[r]);
   }
   return out;
 }
@@ -337,7 +355,8 @@ TrainingBatch SliceBatch(const TrainingBatch& batch, int64_t begin, int64_t coun
                             {&batch.center[r], &out.center[r]},
                             {&batch.scale[r], &out.scale[r]},
                             {&batch.facing_noise[r], &out.facing_noise[r]},
-                            {&batch.dense[r], &out.dense[r]}}) {
+                            {&batch.dense[r], &out.dense[r]},
+                            {&batch.normals[r], &out.normals[r]}}) {
       if (from->defined()) *to = from->narrow(0, begin, count);
     }
   }

@@ -81,6 +81,9 @@ struct AugmentOptions {
   /// same part of the body the mesh is read with); 0 = none, and nothing more is drawn
   /// from the rng.
   int64_t dense_samples = 0;
+  /// Unit outward normals of the points (TrainingBatch::normals), for the bone-side check
+  /// of the weights in training; false draws nothing more from the rng either way.
+  bool normals = false;
 };
 
 /// One batch of quadruples. Role r: 0 = A (identity 1, pose a: the source), 1 = B
@@ -96,6 +99,10 @@ struct TrainingBatch {
   at::Tensor facing_noise[4];  // (B,) standard normal draws for the facing jitter
   at::Tensor dense[4];  // (B, AugmentOptions::dense_samples, 3) canonical, without noise
                         // (undefined where dense_samples is 0)
+  at::Tensor normals[4];  // (B, P, 3) unit outward normals of `points` (OutwardVertexNormals of
+                          // the mesh as read, its vertices' or interpolated at its surface
+                          // points; a zero row has none), in the canonical frame's axes
+                          // (undefined unless AugmentOptions::normals)
 };
 
 TrainingBatch SampleBatch(const TrainingSet& set, int batch, int points,

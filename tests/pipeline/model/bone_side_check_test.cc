@@ -1,17 +1,24 @@
-// The bone-side check of skinning weights: which weights it drops and which it keeps.
+// The bone-side check of skinning weights: which weights it drops and which it keeps, and
+// the check in training (the batch's normals, the whole-model phase's transfers).
 #include "pipeline/model/bone_side_check.h"
 
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <memory>
+#include <random>
+#include <string>
 #include <vector>
 
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
 #include "pipeline/inference/pose_transfer_runner.h"
+#include "pipeline/model/pose_transfer_net.h"
+#include "pipeline/model/transfer.h"
 #include "pipeline/skeleton/standard_trees.h"
+#include "pipeline/train/losses.h"
+#include "pipeline/train/training_set.h"
 #include "tests/testing/unseen_characters.h"
 
 namespace posetransfer::pipeline {
@@ -133,6 +140,101 @@ TEST(BoneSideCheck, BringsAShippedModelsWeightsCloserToTheRig) {
               static_cast<long long>(vertices));
   EXPECT_GT(changed, 0);
   EXPECT_LT(error[1], error[0]);
+}
+
+// Two unseen humanoid identities in three poses each, with their faces.
+TrainingSet PosedIdentities() {
+  TrainingSet set;
+  set.tree = "humanoid-24";
+  const std::vector<testing::UnseenMesh> meshes =
+      testing::UnseenPosedMeshes(Humanoid24Tree(), 2, 3, /*first_seed=*/70, /*pose_seed=*/6);
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    if (i % 3 == 0) {
+      set.identities.emplace_back();
+      set.identities.back().id = "n" + std::to_string(i / 3);
+      set.identities.back().faces = meshes[i].mesh.F;
+    }
+    set.identities.back().poses.push_back(meshes[i].mesh.V);
+    set.identities.back().keypoints.push_back(meshes[i].joints);
+  }
+  return set;
+}
+
+// A batch's normals are unit rows that face out of their bodies (a point's nearest
+// neighbours lie behind most points), turned with the points; asking for them draws nothing from
+// the rng, so the points are the same as without them.
+TEST(SampleBatch, NormalsFaceOutOfTheMeshesAsRead) {
+  const TrainingSet set = PosedIdentities();
+  AugmentOptions augment;  // half the identities on their surface, half on their vertices
+  augment.normals = true;
+  std::mt19937_64 rng(11), same(11);
+  const TrainingBatch batch = SampleBatch(set, 2, 256, augment, rng);
+  augment.normals = false;
+  const TrainingBatch plain = SampleBatch(set, 2, 256, augment, same);
+  for (int r = 0; r < 4; ++r) {
+    ASSERT_TRUE(batch.normals[r].defined());
+    EXPECT_FALSE(plain.normals[r].defined());
+    EXPECT_TRUE(at::equal(batch.points[r], plain.points[r])) << r;
+    ASSERT_EQ(batch.normals[r].sizes(), batch.points[r].sizes());
+    EXPECT_LT((batch.normals[r].norm(2, -1) - 1).abs().max().item<double>(), 1e-4) << r;
+    // Most of a body's surface is convex: a point's nearest neighbours lie behind it.
+    const at::Tensor& p = batch.points[r];
+    const at::Tensor near = std::get<1>(at::cdist(p, p).topk(9, -1, /*largest=*/false));
+    const at::Tensor centres =
+        at::stack({p[0].index_select(0, near[0].flatten()), p[1].index_select(0, near[1].flatten())})
+            .view({2, p.size(1), 9, 3})
+            .mean(2);
+    const double behind =
+        ((centres - p) * batch.normals[r]).sum(-1).lt(0).to(at::kFloat).mean().item<double>();
+    EXPECT_GT(behind, 0.8) << r;
+  }
+}
+
+// With LossWeights::bone_side_check the whole-model phase skins each source with its
+// checked weights: the labelled self term is the transfer of A (its labels, its checked
+// weights) into B's labels, and it differs from the unchecked one.
+TEST(Losses, BoneSideCheckSkinsTheSources) {
+  AugmentOptions augment;
+  augment.normals = true;
+  std::mt19937_64 rng(13);
+  const TrainingBatch batch = SampleBatch(PosedIdentities(), 2, 256, augment, rng);
+  at::manual_seed(14);
+  PoseTransferNet net(Humanoid24Tree(), PoseTransferNetOptions{16, 32, 32});
+  net->train();
+  LossWeights weights;
+  weights.facing_jitter = 0;
+  weights.labelled_self = 1;
+  const StepLosses plain = ComputeLosses(net, batch, weights);
+  weights.bone_side_check = true;
+  const StepLosses checked = ComputeLosses(net, batch, weights);
+  EXPECT_FLOAT_EQ(checked.keypoint.item<float>(), plain.keypoint.item<float>());
+  EXPECT_FLOAT_EQ(checked.skin.item<float>(), plain.skin.item<float>());
+
+  auto labelled = [&](int role) {
+    const at::Tensor facing = FacingFromJoints(net->tree(), batch.keypoints[role]);
+    MeshAnalysis m = net->Analyze(batch.points[role], facing, /*encode_points=*/role == 0);
+    m.keypoints = batch.keypoints[role];
+    m.twist = net->Twist(m.twist_global, m.keypoints);
+    return m;
+  };
+  const MeshAnalysis a = labelled(0);
+  const at::Tensor w = CheckBoneSides(net->tree(), batch.points[0], batch.normals[0],
+                                      a.keypoints, net->Skin(a));
+  const at::Tensor refined = TransferPose(net, a, labelled(1), w).refined;
+  const double expected =
+      (CenteredSquaredError(refined * batch.scale[0] + batch.center[0], batch.world[1]) /
+       batch.scale[1].square().view({-1}))
+          .mean()
+          .item<double>();
+  EXPECT_NEAR(checked.labelled_self.item<double>(), expected, 1e-5 * expected);
+  const double unchecked = plain.labelled_self.item<double>();
+  EXPECT_GT(std::abs(checked.labelled_self.item<double>() - unchecked), 1e-3 * unchecked);
+  EXPECT_TRUE(checked.total.isfinite().item<bool>());
+
+  // A batch without normals is refused, not read.
+  augment.normals = false;
+  const TrainingBatch without = SampleBatch(PosedIdentities(), 2, 256, augment, rng);
+  EXPECT_THROW(ComputeLosses(net, without, weights), c10::Error);
 }
 
 }  // namespace

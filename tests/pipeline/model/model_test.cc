@@ -1723,6 +1723,21 @@ TEST(Trainer, CropPhaseTrainsOnlyTheCropRefiner) {
   PT_ASSERT_OK_AND_ASSIGN(const LoadedModel read, LoadModelVersion(runner_read.directory));
   EXPECT_THAT(read.manifest_json, ::testing::HasSubstr("--runner_keypoints"));
   EXPECT_THAT(read.manifest_json, ::testing::HasSubstr("\"runner_keypoints\": true"));
+  // The bone-side check in training: refused without whole-model steps, published with it
+  // in the manifest otherwise.
+  config.loss.runner_keypoints = false;
+  config.loss.bone_side_check = true;
+  config.steps = 0;
+  config.label_steps = 2;
+  EXPECT_THAT(config.Validate(), StatusIs(absl::StatusCode::kInvalidArgument,
+                                          ::testing::HasSubstr("bone_side_check")));
+  config.label_steps = 0;
+  config.steps = 2;
+  config.work_dir = root + "/work_check";
+  PT_ASSERT_OK_AND_ASSIGN(const PublishedModel check_read, Train(config, [](const std::string&) {}));
+  PT_ASSERT_OK_AND_ASSIGN(const LoadedModel checked, LoadModelVersion(check_read.directory));
+  EXPECT_THAT(checked.manifest_json, ::testing::HasSubstr("--train_bone_side_check"));
+  EXPECT_THAT(checked.manifest_json, ::testing::HasSubstr("\"bone_side_check\": true"));
   std::filesystem::remove_all(root);
 }
 
