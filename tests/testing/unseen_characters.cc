@@ -26,4 +26,22 @@ std::vector<UnseenMesh> UnseenPosedMeshes(const pipeline::KinematicTree& tree, i
   return meshes;
 }
 
+pipeline::TrainingSet UnseenTrainingSet(const pipeline::KinematicTree& tree, int identities,
+                                        int poses, uint64_t first_seed, uint64_t pose_seed) {
+  pipeline::TrainingSet set;
+  set.tree = tree.name();
+  const std::vector<UnseenMesh> meshes =
+      UnseenPosedMeshes(tree, identities, poses, first_seed, pose_seed);
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    if (i % poses == 0) {
+      set.identities.emplace_back();
+      set.identities.back().id = absl::StrCat("unseen", i / poses);
+      set.identities.back().faces = meshes[i].mesh.F;
+    }
+    set.identities.back().poses.push_back(meshes[i].mesh.V);
+    set.identities.back().keypoints.push_back(meshes[i].joints);
+  }
+  return set;
+}
+
 }  // namespace posetransfer::testing

@@ -10,6 +10,7 @@
 #include "pipeline/geometry/mesh.h"
 #include "pipeline/skeleton/kinematic_tree.h"
 #include "pipeline/synth/rest_skeleton.h"
+#include "pipeline/train/training_set.h"
 
 namespace posetransfer::testing {
 
@@ -24,6 +25,11 @@ struct UnseenMesh {
 /// `pose_seed`; identity by identity.
 std::vector<UnseenMesh> UnseenPosedMeshes(const pipeline::KinematicTree& tree, int identities,
                                           int poses, uint64_t first_seed, uint64_t pose_seed);
+
+/// The same meshes as a training set of `tree`: an identity per character (ids "unseen0",
+/// ...), its poses with their faces, the rig's joints as the keypoint labels.
+pipeline::TrainingSet UnseenTrainingSet(const pipeline::KinematicTree& tree, int identities,
+                                        int poses, uint64_t first_seed, uint64_t pose_seed);
 
 }  // namespace posetransfer::testing
 

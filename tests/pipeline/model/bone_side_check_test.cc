@@ -144,20 +144,7 @@ TEST(BoneSideCheck, BringsAShippedModelsWeightsCloserToTheRig) {
 
 // Two unseen humanoid identities in three poses each, with their faces.
 TrainingSet PosedIdentities() {
-  TrainingSet set;
-  set.tree = "humanoid-24";
-  const std::vector<testing::UnseenMesh> meshes =
-      testing::UnseenPosedMeshes(Humanoid24Tree(), 2, 3, /*first_seed=*/70, /*pose_seed=*/6);
-  for (size_t i = 0; i < meshes.size(); ++i) {
-    if (i % 3 == 0) {
-      set.identities.emplace_back();
-      set.identities.back().id = "n" + std::to_string(i / 3);
-      set.identities.back().faces = meshes[i].mesh.F;
-    }
-    set.identities.back().poses.push_back(meshes[i].mesh.V);
-    set.identities.back().keypoints.push_back(meshes[i].joints);
-  }
-  return set;
+  return testing::UnseenTrainingSet(Humanoid24Tree(), 2, 3, /*first_seed=*/70, /*pose_seed=*/6);
 }
 
 // A batch's normals are unit rows that face out of their bodies (a point's nearest

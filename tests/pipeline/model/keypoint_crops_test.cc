@@ -35,20 +35,7 @@ PoseTransferNet CropNet(uint64_t seed) {
 // Two unseen humanoid identities with three poses each, with their faces (the crop phase
 // samples their surface densely).
 TrainingSet TwoIdentities() {
-  TrainingSet set;
-  set.tree = "humanoid-24";
-  const std::vector<testing::UnseenMesh> meshes =
-      testing::UnseenPosedMeshes(Humanoid24Tree(), 2, 3, /*first_seed=*/60, /*pose_seed=*/5);
-  for (size_t i = 0; i < meshes.size(); ++i) {
-    if (i % 3 == 0) {
-      set.identities.emplace_back();
-      set.identities.back().id = "c" + std::to_string(i / 3);
-      set.identities.back().faces = meshes[i].mesh.F;
-    }
-    set.identities.back().poses.push_back(meshes[i].mesh.V);
-    set.identities.back().keypoints.push_back(meshes[i].joints);
-  }
-  return set;
+  return testing::UnseenTrainingSet(Humanoid24Tree(), 2, 3, /*first_seed=*/60, /*pose_seed=*/5);
 }
 
 TEST(NearestToCentres, MatchesBruteForce) {
