@@ -17,6 +17,7 @@
 #include "absl/strings/str_cat.h"
 #include "pipeline/codec/mesh_file.h"
 #include "pipeline/geometry/surface_samples.h"
+#include "pipeline/geometry/vertex_normals.h"
 #include "pipeline/inference/pose_transfer_runner.h"
 #include "pipeline/model/model_repository.h"
 #include "tests/testing/test_meshes.h"
@@ -192,6 +193,16 @@ void BM_SurfaceSamplesFromOrder(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SurfaceSamplesFromOrder)->Arg(1024)->Arg(4096)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The outward normals the bone-side check reads of a source (here the 6,710-vertex sample).
+void BM_OutwardVertexNormals(benchmark::State& state) {
+  const Fixture* f = Load();
+  for (auto _ : state) {
+    Vertices normals = OutwardVertexNormals(f->target.V, f->target.F);
+    benchmark::DoNotOptimize(normals);
+  }
+}
+BENCHMARK(BM_OutwardVertexNormals)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace posetransfer::pipeline
